@@ -1,0 +1,50 @@
+"""vacfix: plan vacuum fixtures of balloon suction cups for robotic disassembly.
+
+The Python API comes first; the ``vacfix`` command is a thin layer on top.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from vacfix.candidates import find_candidates
+from vacfix.config import Config
+from vacfix.cups import SGB10, CupModel, load_cup
+from vacfix.errors import (
+    ConfigError,
+    CupModelError,
+    MeshError,
+    NoCandidates,
+    OutputError,
+    PlanFileError,
+    ScrewFileError,
+    VacfixError,
+)
+from vacfix.mesh import PosedMesh, load_mesh
+from vacfix.raycast import VerticalRayCaster
+from vacfix.record import StageRecord
+from vacfix.screws import Screw, ScrewFile, load_screws
+
+__all__ = [
+    "SGB10",
+    "Config",
+    "ConfigError",
+    "CupModel",
+    "CupModelError",
+    "MeshError",
+    "NoCandidates",
+    "OutputError",
+    "PlanFileError",
+    "PosedMesh",
+    "Screw",
+    "ScrewFile",
+    "ScrewFileError",
+    "StageRecord",
+    "VacfixError",
+    "VerticalRayCaster",
+    "__version__",
+    "find_candidates",
+    "load_cup",
+    "load_mesh",
+    "load_screws",
+]

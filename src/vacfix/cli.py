@@ -1,0 +1,258 @@
+"""The ``vacfix`` command line: a thin layer over the Python API.
+
+Exit codes: 0 success (a plan holds every screw), 1 the best plan still
+fails some screw, 2 bad input (one message, no traceback), 3 an unexpected
+error (short message; the traceback is written to a file), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import tempfile
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vacfix import __version__
+from vacfix.config import Config
+from vacfix.errors import ConfigError, VacfixError
+
+log = logging.getLogger("vacfix")
+
+
+class Console:
+    """Progress lines on stderr and results on stdout, unless quiet."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.quiet = quiet
+        self.t0 = time.perf_counter()
+
+    def progress(self, message: str) -> None:
+        if not self.quiet:
+            print(f"  [{time.perf_counter() - self.t0:6.2f} s] {message}", file=sys.stderr, flush=True)
+
+    def out(self, text: str = "") -> None:
+        print(text, flush=True)
+
+    def warn(self, text: str) -> None:
+        print(f"warning: {text}", file=sys.stderr, flush=True)
+
+
+def _floats(text: str, n: int, what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").replace(" ", ",").split(",") if v != ""]
+    except ValueError:
+        raise ConfigError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n or not all(np.isfinite(values)):
+        raise ConfigError(f"{what} must be {n} comma-separated finite numbers, got {text!r}")
+    return values
+
+
+def add_part_options(p: argparse.ArgumentParser) -> None:
+    """Options that say what the part is and how to pose it."""
+    g = p.add_argument_group("part")
+    g.add_argument("--screws", metavar="FILE", help="screw file (YAML, JSON or CSV)")
+    g.add_argument("--mass", type=float, metavar="KG", help="part mass in kg (required for non-watertight meshes)")
+    g.add_argument("--com", metavar="X,Y,Z", help="centre of mass in mm, posed frame (default: from the mesh)")
+    g.add_argument("--density", type=float, default=1.05, metavar="G_CM3", help="density for watertight meshes without --mass [1.05, ABS]")
+    g.add_argument("--units", default="mm", choices=["mm", "m", "in", "cm"], help="length unit of the mesh file [mm]")
+    g.add_argument("--up", default="+Z", metavar="AXIS", help="which file axis points up: +X -X +Y -Y +Z -Z [+Z]")
+    g.add_argument("--transform", metavar="M", help="extra 4x4 transform (16 numbers, row-major) in the posed mm frame")
+
+
+def add_pipeline_options(p: argparse.ArgumentParser) -> None:
+    """Options of the candidate pipeline (paper defaults)."""
+    d = Config()
+    g = p.add_argument_group("pipeline (paper defaults in brackets)")
+    g.add_argument("--grid", type=float, default=d.grid_mm, metavar="MM", help=f"ray grid spacing [{d.grid_mm}]")
+    g.add_argument("--max-rays", type=int, default=d.max_rays, metavar="N", help=f"cap on grid rays [{d.max_rays:,}]")
+    g.add_argument("--k", type=int, default=d.k_neighbors, help=f"neighbours for SVD normals [{d.k_neighbors}]")
+    g.add_argument("--theta", type=float, default=d.theta_deg, metavar="DEG", help=f"max inclination [{d.theta_deg}]")
+    g.add_argument("--seal-rays", type=int, default=d.seal_rays, metavar="M", help=f"rays on the seal ring [{d.seal_rays}]")
+    g.add_argument("--seal-height", type=float, default=d.seal_height_mm, metavar="MM", help=f"seal hit distance h [{d.seal_height_mm}]")
+    g.add_argument("--seal-ratio", type=float, default=d.seal_ratio, metavar="TAU", help=f"seal ring hit fraction [{d.seal_ratio}]")
+    g.add_argument("--seal-disk", action="store_true", help="also require every ray over the cup disk to hit (stricter)")
+    g.add_argument("--delta", type=float, default=d.continuity_delta_mm, metavar="MM", help=f"continuity threshold [{d.continuity_delta_mm}]")
+    g.add_argument(
+        "--continuity-neighbors",
+        choices=["p3", "visible"],
+        default=d.continuity_neighbors,
+        help="neighbours for the continuity filter: P3 (paper) or all points visible from below [p3]",
+    )
+    g.add_argument("--cup", default="sgb10", metavar="NAME|FILE", help="balloon-hand model: catalogue name or YAML file [sgb10]")
+
+
+def add_output_options(p: argparse.ArgumentParser, default: str | None) -> None:
+    g = p.add_argument_group("output")
+    g.add_argument("--out", default=default, required=default is None, metavar="DIR", help="output folder")
+    g.add_argument("--force", action="store_true", help="replace an existing output folder not written by vacfix")
+    g.add_argument("--quiet", action="store_true", help="no progress lines")
+    g.add_argument("--debug", action="store_true", help="show full tracebacks")
+
+
+def config_from_args(args: argparse.Namespace, **overrides: Any) -> Config:
+    """The Config an invocation asks for."""
+    fields: dict[str, Any] = dict(
+        grid_mm=args.grid,
+        max_rays=args.max_rays,
+        k_neighbors=args.k,
+        theta_deg=args.theta,
+        seal_rays=args.seal_rays,
+        seal_height_mm=args.seal_height,
+        seal_ratio=args.seal_ratio,
+        seal_disk=args.seal_disk,
+        continuity_delta_mm=args.delta,
+        continuity_neighbors=args.continuity_neighbors,
+    )
+    fields.update(overrides)
+    return Config(**fields)
+
+
+def load_part_from_args(args: argparse.Namespace, mesh_path: str | Path, default_mass: float | None = None) -> Any:
+    """Load the mesh and screws an invocation names."""
+    from vacfix.mesh import load_mesh
+    from vacfix.screws import load_screws
+
+    screws = load_screws(args.screws) if args.screws else None
+    mass = args.mass
+    if mass is None and screws is not None and screws.mass_kg is not None:
+        mass = screws.mass_kg
+    if mass is None:
+        mass = default_mass
+    com = _floats(args.com, 3, "--com") if args.com else None
+    transform = np.array(_floats(args.transform, 16, "--transform")).reshape(4, 4) if args.transform else None
+    part = load_mesh(mesh_path, units=args.units, up=args.up, transform=transform, mass_kg=mass, com=com, density_g_cm3=args.density)
+    return part, screws
+
+
+def format_table(rows: list[list[str]], header: list[str], align: str | None = None) -> str:
+    """A plain-text table; ``align`` has one of 'l'/'r' per column."""
+    align = align or "l" * len(header)
+    cells = [header] + rows
+    widths = [max(len(r[c]) for r in cells) for c in range(len(header))]
+
+    def line(r: list[str]) -> str:
+        return "  ".join(v.ljust(w) if a == "l" else v.rjust(w) for v, w, a in zip(r, widths, align)).rstrip()
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths)] + [line(r) for r in rows])
+
+
+def stage_table(record: Any) -> str:
+    """The stage-count table (P0 .. P4 and what each stage removed)."""
+    rows = [[r["set"], f"{r['count']:,}", f"{r['removed']:,}" if r["removed"] else "", r["by"]] for r in record.count_table()]
+    return format_table(rows, ["set", "points", "removed", "stage"], "lrrl")
+
+
+def cmd_candidates(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
+    from vacfix.candidates import find_candidates
+    from vacfix.cups import load_cup
+    from vacfix.io import candidates_dict, write_json, write_stage_ply
+    from vacfix.outdir import atomic_output_dir
+
+    con = Console(args.quiet)
+    cfg = config_from_args(args)
+    cup = load_cup(args.cup)
+    mesh_path = mesh_path if mesh_path is not None else args.mesh
+    con.progress(f"loading {mesh_path}")
+    part, _ = load_part_from_args(args, mesh_path, default_mass)
+    for w in part.warnings:
+        con.warn(w)
+    record = find_candidates(part, cfg, cup, progress=con.progress)
+    with atomic_output_dir(args.out, args.force) as tmp:
+        data = candidates_dict(record)
+        data["mesh"] = {"source": part.source, "sha256": part.sha256, "units": part.units, "up": part.up}
+        data["vacfix_version"] = __version__
+        data["config"] = cfg.to_dict()
+        write_json(tmp / "candidates.json", data)
+        write_stage_ply(tmp / "stages.ply", record)
+    con.out(f"{part.source}: {len(part.mesh.faces):,} faces, mass {part.mass_kg:.3f} kg ({part.mass_source}), "
+            f"COM ({', '.join(f'{v:.1f}' for v in part.com)}) mm ({part.com_source})")
+    con.out(stage_table(record))
+    con.out(f"wrote {Path(args.out) / 'candidates.json'} and stages.ply")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
+
+    args.screws = args.screws or str(CASING_SCREWS)
+    return cmd_candidates(args, mesh_path=CASING_MESH, default_mass=CASING_MASS_KG)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vacfix", description="Plan vacuum fixtures (balloon suction cups) for robotic disassembly.")
+    parser.add_argument("--version", action="version", version=f"vacfix {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("candidates", help="Steps 1-3: contact candidates of a mesh and the stage-count table")
+    p.add_argument("mesh", help="mesh file (STL, OBJ, PLY, OFF, GLB)")
+    add_part_options(p)
+    add_pipeline_options(p)
+    add_output_options(p, None)
+    p.set_defaults(func=cmd_candidates)
+
+    p = sub.add_parser("demo", help="run vacfix on the bundled example casing")
+    add_part_options(p)
+    add_pipeline_options(p)
+    add_output_options(p, "vacfix-demo")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def _join_signed_values(argv: list[str]) -> list[str]:
+    """Let ``--up -Z`` work: argparse would read ``-Z`` as an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--up" and i + 1 < len(argv) and argv[i + 1][:1] == "-" and argv[i + 1][1:].upper() in ("X", "Y", "Z"):
+            out.append(f"--up={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(_join_signed_values(list(sys.argv[1:] if argv is None else argv)))
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    logging.basicConfig(level=logging.WARNING if not getattr(args, "debug", False) else logging.INFO, format="%(message)s")
+    logging.getLogger("trimesh").setLevel(logging.ERROR)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except VacfixError as exc:
+        if getattr(args, "debug", False):
+            raise
+        print(f"vacfix: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("vacfix: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into e.g. `head`
+        return 0
+    except Exception:
+        if getattr(args, "debug", False):
+            raise
+        with tempfile.NamedTemporaryFile("w", prefix="vacfix-traceback-", suffix=".txt", delete=False) as fh:
+            traceback.print_exc(file=fh)
+        print(
+            f"vacfix: unexpected error ({sys.exc_info()[1]!r}); this is a bug. "
+            f"The traceback is in {fh.name}; rerun with --debug to see it",
+            file=sys.stderr,
+        )
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

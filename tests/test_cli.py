@@ -1,0 +1,109 @@
+"""The command line: candidates on every shared mesh, demo, and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from conftest import SHARED_MESHES, load_cases
+from vacfix.cli import main
+
+CASES = load_cases()
+
+
+def case_args(case):
+    args = [str(SHARED_MESHES / case["file"]), "--units", case["units"], "--up", case["up"], "--mass", str(case["mass_kg"])]
+    args += ["--screws", str(SHARED_MESHES / case["screws"])]
+    return args
+
+
+@pytest.mark.skipif(not CASES, reason="../shared/meshes is not beside the repository")
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_candidates_on_shared_meshes(case, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(["candidates", *case_args(case), "--out", str(out), "--quiet"])
+    assert code == 0
+    data = json.loads((out / "candidates.json").read_text())
+    counts = list(data["counts"].values())
+    assert counts == sorted(counts, reverse=True) and counts[0] > 0
+    assert data["counts"]["P4"] == len(data["candidates"]["index"])
+    assert "P_support" in capsys.readouterr().out
+    header = (out / "stages.ply").read_bytes()[:400]
+    assert b"property uchar stage" in header
+
+
+def test_demo_writes_candidates(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "P4" in text and "Step 3" in text
+    ply = trimesh.load(out / "stages.ply")
+    data = json.loads((out / "candidates.json").read_text())
+    assert len(ply.vertices) == data["counts"]["P0"]
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda p: p / "missing.stl", "not found"),
+        (lambda p: (p / "empty.stl").write_bytes(b"") and p / "empty.stl" or p / "empty.stl", "is empty"),
+    ],
+)
+def test_bad_mesh_exit_2(tmp_path, capsys, make, match):
+    path = make(tmp_path)
+    code = main(["candidates", str(path), "--mass", "1", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "Traceback" not in err
+    assert len([ln for ln in err.splitlines() if ln.startswith("vacfix: error")]) == 1
+    import re
+
+    assert re.search(match, err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_nan_mesh_exit_2(tmp_path, capsys):
+    path = tmp_path / "nan.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
+    code = main(["candidates", str(path), "--mass", "1", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "NaN" in err and "Traceback" not in err
+
+
+def test_bad_screw_entry_exit_2(tmp_path, capsys):
+    screws = tmp_path / "s.yaml"
+    screws.write_text("screws:\n  - {id: a, position: [0, 0, oops]}\n")
+    code = main(["demo", "--screws", str(screws), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "s.yaml" in err and "entry 0" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_foreign_output_folder_is_not_overwritten(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    assert main(["demo", "--out", str(out), "--quiet"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "thesis.tex").read_text() == "precious"
+    # A folder vacfix wrote is replaced whole.
+    out2 = tmp_path / "again"
+    assert main(["demo", "--out", str(out2), "--quiet"]) == 0
+    assert main(["demo", "--out", str(out2), "--quiet"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["again", "mine"]
+
+
+def test_installed_command_runs(tmp_path):
+    out = tmp_path / "o"
+    proc = subprocess.run(
+        [sys.executable, "-m", "vacfix", "candidates", str(tmp_path / "none.stl"), "--mass", "1", "--out", str(out)],
+        capture_output=True, text=True,
+    )
+    assert proc.returncode == 2
+    assert "not found" in proc.stderr and "Traceback" not in proc.stderr
+    assert np.isfinite(1.0)
