@@ -37,9 +37,11 @@ def test_candidates_on_shared_meshes(case, tmp_path, capsys):
     assert b"property uchar stage" in header
 
 
-def test_demo_writes_candidates(tmp_path, capsys):
+def test_candidates_on_the_example(tmp_path, capsys):
+    from vacfix.examples import CASING_MESH, CASING_SCREWS
+
     out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    assert main(["candidates", str(CASING_MESH), "--screws", str(CASING_SCREWS), "--out", str(out), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "P4" in text and "Step 3" in text
     ply = trimesh.load(out / "stages.ply")
@@ -88,13 +90,13 @@ def test_foreign_output_folder_is_not_overwritten(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "thesis.tex").write_text("precious")
-    assert main(["demo", "--out", str(out), "--quiet"]) == 2
+    assert main(["demo", "--out", str(out), "--quiet", "--nmax", "2"]) == 2
     assert "--force" in capsys.readouterr().err
     assert (out / "thesis.tex").read_text() == "precious"
     # A folder vacfix wrote is replaced whole.
     out2 = tmp_path / "again"
-    assert main(["demo", "--out", str(out2), "--quiet"]) == 0
-    assert main(["demo", "--out", str(out2), "--quiet"]) == 0
+    assert main(["demo", "--out", str(out2), "--quiet", "--nmax", "2"]) == 0
+    assert main(["demo", "--out", str(out2), "--quiet", "--nmax", "2"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["again", "mine"]
 
 

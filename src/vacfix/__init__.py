@@ -21,6 +21,8 @@ from vacfix.errors import (
     VacfixError,
 )
 from vacfix.mesh import PosedMesh, load_mesh
+from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
+from vacfix.planio import load_plan
 from vacfix.raycast import VerticalRayCaster
 from vacfix.record import StageRecord
 from vacfix.screws import Screw, ScrewFile, load_screws
@@ -29,16 +31,20 @@ __all__ = [
     "SGB10",
     "Config",
     "ConfigError",
+    "Configuration",
     "CupModel",
     "CupModelError",
     "MeshError",
+    "Module",
     "NoCandidates",
     "OutputError",
+    "Plan",
     "PlanFileError",
     "PosedMesh",
     "Screw",
     "ScrewFile",
     "ScrewFileError",
+    "ScrewVerdict",
     "StageRecord",
     "VacfixError",
     "VerticalRayCaster",
@@ -46,5 +52,7 @@ __all__ = [
     "find_candidates",
     "load_cup",
     "load_mesh",
+    "load_plan",
     "load_screws",
+    "plan",
 ]

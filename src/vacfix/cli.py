@@ -178,11 +178,116 @@ def cmd_candidates(args: argparse.Namespace, mesh_path: str | Path | None = None
     return 0
 
 
+def add_plan_options(p: argparse.ArgumentParser) -> None:
+    """Options of Step 4, the statics and the selection."""
+    d = Config()
+    g = p.add_argument_group("plan (paper defaults in brackets)")
+    g.add_argument("--press", type=float, default=d.press_n, metavar="N", help=f"required press force [{d.press_n}]")
+    g.add_argument("--nmin", type=int, default=d.n_min, help=f"fewest modules [{d.n_min}]")
+    g.add_argument("--nmax", type=int, default=d.n_max, help=f"most modules (up to 4) [{d.n_max}]")
+    g.add_argument("--cell", type=float, default=d.cell_diagonal_mm, metavar="MM", help=f"cell diagonal d [{d.cell_diagonal_mm}]")
+    g.add_argument("--spacing", choices=["cells", "distance"], default=d.spacing,
+                   help="one module per cell (paper) or pairwise distance >= the cup's footprint [cells]")
+    g.add_argument("--footprint", type=float, metavar="MM", help="module footprint for --spacing distance [the cup's]")
+    g.add_argument("--hull", choices=["disks", "offsets"], default=d.hull, help="support region: hull of the contact disks, or the paper's ±r·n points [disks]")
+    g.add_argument("--sweep-step", type=float, default=d.sweep_step_n, metavar="N", help=f"press sweep step for the curves [{d.sweep_step_n}]")
+    g.add_argument("--table-z", type=float, metavar="MM", help="table height in the posed frame [lowest contact at mid-stroke]")
+    g.add_argument("--search-budget", type=int, default=4_000_000, metavar="N",
+                   help="most configurations scored per n before candidates are thinned [4,000,000]")
+
+
+def plan_config_from_args(args: argparse.Namespace) -> Config:
+    return config_from_args(
+        args,
+        press_n=args.press,
+        n_min=args.nmin,
+        n_max=args.nmax,
+        cell_diagonal_mm=args.cell,
+        spacing=args.spacing,
+        footprint_mm=args.footprint,
+        hull=args.hull,
+        sweep_step_n=args.sweep_step,
+        table_z_mm=args.table_z,
+    )
+
+
+def _thr(v: float) -> str:
+    return "never" if not np.isfinite(v) else f"{v:.2f}"
+
+
+def summary(plan: Any, out: str | Path) -> str:
+    """The one-screen summary of a plan."""
+    part, cfg = plan.part, plan.config
+    lines = [
+        f"{part.source}: {len(part.mesh.faces):,} faces; mass {part.mass_kg:.3f} kg ({part.mass_source}); "
+        f"COM ({', '.join(f'{v:.1f}' for v in part.com)}) mm ({part.com_source})",
+        "candidates: " + "  ".join(f"{k} {v:,}" for k, v in plan.record.counts().items()),
+        "configurations: " + "  ".join(
+            f"{n}P {s.n_configurations:,} searched, {s.n_hull:,} pass the hull test, {s.n_hold_all:,} hold every screw"
+            for n, s in plan.searches.items()
+        ),
+    ]
+    c = plan.chosen
+    if c is None:
+        lines.append("no configuration found")
+        return "\n".join(lines)
+    verdict = "holds every screw" if c.holds_all else "does NOT hold every screw"
+    lines += [
+        "",
+        f"PLAN: {c.n} balloon hands ({plan.cup.name}), point model (paper), {verdict} at {cfg.press_n:g} N; "
+        f"COM margin {c.margin:.1f} mm; table at z = {plan.table_z_mm:.1f} mm",
+    ]
+    rows = [
+        [str(m.id), f"{m.x:.1f}", f"{m.y:.1f}", f"{m.contact_z:.1f}", f"{np.degrees(np.arccos(min(1.0, m.normal[2]))):.1f}",
+         f"{m.extension_mm:.1f}" + ("" if m.in_stroke else " (!)")]
+        for m in c.modules
+    ]
+    lines.append(format_table(rows, ["module", "x mm", "y mm", "contact z mm", "tilt deg", "extension mm"], "rrrrrr"))
+    lines.append("")
+    rows = []
+    for v in c.verdicts:
+        eq = "yes" if v.in_equilibrium else f"no ({v.residual_moment:.0f} N·mm)"
+        rows.append([v.screw.id, "holds" if v.holds else "FAILS", f"{v.worst_force:.2f}", _thr(v.threshold), eq])
+    lines.append(format_table(rows, ["screw", "verdict", "worst force N", "threshold N", "equilibrium"], "llrrl"))
+    others = [n for n, k in plan.by_n.items() if k is not None and n != c.n]
+    for n in others:
+        k = plan.by_n[n]
+        failing = [v.screw.id for v in k.verdicts if not v.holds]
+        lines.append(
+            f"best {n}P: worst threshold {_thr(k.worst_threshold)} N, margin {k.margin:.1f} mm, "
+            + (f"fails screws {', '.join(failing)}" if failing else "holds every screw")
+        )
+    lines.append(f"wrote {Path(out) / 'plan.json'}, table1.csv/.md/.tex, stages.ply")
+    return "\n".join(lines)
+
+
+def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
+    from vacfix.outdir import atomic_output_dir
+    from vacfix.plan import plan as make_plan
+    from vacfix.planio import write_plan_folder
+
+    con = Console(args.quiet)
+    cfg = plan_config_from_args(args)
+    mesh_path = mesh_path if mesh_path is not None else args.mesh
+    if not args.screws:
+        raise ConfigError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
+    part, screw_file = load_part_from_args(args, mesh_path, default_mass)
+    assert screw_file is not None
+    result = make_plan(part, screw_file.screws, config=cfg, cup=args.cup, search_budget=args.search_budget, progress=con.progress)
+    with atomic_output_dir(args.out, args.force) as tmp:
+        con.progress("writing plan.json and Table I")
+        write_plan_folder(tmp, result)
+    for w in result.warnings:
+        con.warn(w)
+    con.out(summary(result, args.out))
+    return 0 if result.holds_all else 1
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
 
     args.screws = args.screws or str(CASING_SCREWS)
-    return cmd_candidates(args, mesh_path=CASING_MESH, default_mass=CASING_MASS_KG)
+    return cmd_plan(args, mesh_path=CASING_MESH, default_mass=CASING_MASS_KG)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -197,9 +302,18 @@ def build_parser() -> argparse.ArgumentParser:
     add_output_options(p, None)
     p.set_defaults(func=cmd_candidates)
 
-    p = sub.add_parser("demo", help="run vacfix on the bundled example casing")
+    p = sub.add_parser("plan", help="plan the fixture: modules, placement, per-screw verdicts, plan.json, Table I")
+    p.add_argument("mesh", help="mesh file (STL, OBJ, PLY, OFF, GLB)")
     add_part_options(p)
     add_pipeline_options(p)
+    add_plan_options(p)
+    add_output_options(p, None)
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("demo", help="plan the bundled example casing (writes vacfix-demo/)")
+    add_part_options(p)
+    add_pipeline_options(p)
+    add_plan_options(p)
     add_output_options(p, "vacfix-demo")
     p.set_defaults(func=cmd_demo)
     return parser

@@ -70,9 +70,11 @@ class Config:
     """Required press force of the screwdriver [18 N]."""
     sweep_step_n: float = 0.5
     """Step of the press-force sweep for the force-evolution curves [0.5 N]."""
-    residual_tol: float = 1e-3
-    """Point-model least-squares residual (N, N·mm) above which the solution is
-    not an equilibrium in the physically checked verdict."""
+    residual_tol: float = 0.01
+    """Force residual (N) of the point model's least squares above which its
+    solution is not an equilibrium (the physically checked verdict)."""
+    residual_moment_tol: float = 1.0
+    """Moment residual (N·mm) above which the solution is not an equilibrium."""
 
     model: Literal["point", "area"] = "point"
     """Statics model that chooses the plan."""

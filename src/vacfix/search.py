@@ -1,0 +1,187 @@
+"""Plan selection: the exhaustive optimum over configurations, evaluated in batches.
+
+For each n, every pairwise-compatible n-subset of the candidates is scored
+by the lexicographic key SPEC prescribes:
+
+1. it passes the hull test (margin >= 0), else it is not a configuration;
+2. it holds every screw (no contact overloaded at the required press);
+3. the worst screw's overload threshold, larger is better;
+4. the hull margin, larger is better;
+5. ties: the lexicographically smallest sorted candidate indices.
+
+Blocks arrive in lexicographic order and the first maximum of a block is
+kept, so the result is the exhaustive optimum whatever the block size.
+When the number of configurations exceeds ``budget``, the candidates are
+thinned to a coarser sub-grid first, and the plan says so.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vacfix.configurations import compatible_pairs, count_configurations, hull_margin, iter_configurations
+from vacfix.statics import Loads, affine_forces, build_equilibrium, overload_threshold
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """The contact candidates handed to the search."""
+
+    points: NDArray[np.float64]
+    """(C, 3) contact positions (mm)."""
+    normals: NDArray[np.float64]
+    """(C, 3) unit normals into the object."""
+    cells: NDArray[np.int64]
+    """(C, 2) configuration cell of each candidate."""
+    record_index: NDArray[np.int64]
+    """(C,) index of each candidate in the stage record."""
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The best configuration of one size n, with its counts."""
+
+    n: int
+    """Number of modules."""
+    config: NDArray[np.int64] | None
+    """(n,) candidate indices of the best configuration, or None if none passes the hull test."""
+    holds_all: bool
+    """Whether it holds every screw at the required press (point model)."""
+    worst_threshold: float
+    """Smallest overload threshold over the screws (N), +inf if none overloads."""
+    margin: float
+    """Hull margin of the COM (mm)."""
+    n_configurations: int
+    """Pairwise-compatible n-subsets searched."""
+    n_hull: int
+    """Of those, how many pass the hull test."""
+    n_hold_all: int
+    """Of those, how many hold every screw."""
+    thinned_to: int | None = None
+    """Candidates left after thinning (None: all were searched)."""
+    thin_step: int = 1
+    """Sub-grid step used for thinning (1: none)."""
+    messages: tuple[str, ...] = field(default_factory=tuple)
+    """Why there is no configuration, or how the search was limited."""
+
+
+def _score_block(
+    block: NDArray[np.int64],
+    cand: Candidates,
+    com: NDArray[np.float64],
+    loads: Loads,
+    radius: float,
+    f_max: float,
+    press: float,
+    hull_rule: str,
+) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """Rows of the block that pass the hull test, with holds_all, worst threshold, margin."""
+    xy = cand.points[block][:, :, :2]  # (m, n, 2)
+    margin = hull_margin(com[:2], xy, radius, hull_rule)
+    keep = np.flatnonzero(margin >= 0)
+    if keep.size == 0:
+        return keep, np.zeros(0, bool), np.zeros(0), np.zeros(0)
+    rows = block[keep]
+    a = build_equilibrium(cand.points[rows], cand.normals[rows], com)
+    alpha, beta = affine_forces(a, loads)
+    threshold = overload_threshold(alpha, beta, f_max)  # (m, S)
+    worst = threshold.min(axis=1)
+    holds = worst >= press
+    return keep, holds, worst, margin[keep]
+
+
+def search_best(
+    cand: Candidates,
+    n: int,
+    com: NDArray[np.float64],
+    loads: Loads,
+    radius: float,
+    f_max: float,
+    press: float,
+    spacing: str = "cells",
+    footprint: float = 60.0,
+    hull_rule: str = "disks",
+    budget: int = 20_000_000,
+    grid_step: float = 2.0,
+    progress: Callable[[str], None] | None = None,
+) -> SearchResult:
+    """The best n-module configuration by SPEC's key, searched exhaustively."""
+    say = progress or (lambda _m: None)
+    all_idx = np.arange(cand.points.shape[0])
+    ok = compatible_pairs(cand.points[:, :2], cand.cells, spacing, footprint)
+    total = count_configurations(ok, n)
+    messages: list[str] = []
+    step, idx, thinned = 1, all_idx, None
+    while total > budget:
+        step += 1
+        ij = np.round(cand.points[:, :2] / grid_step).astype(np.int64)
+        idx = all_idx[(ij[:, 0] % step == 0) & (ij[:, 1] % step == 0)]
+        sub = ok[np.ix_(idx, idx)]
+        total = count_configurations(sub, n)
+        thinned = int(idx.size)
+    if thinned is not None:
+        messages.append(
+            f"{n} modules: {cand.points.shape[0]:,} candidates give more configurations than the search budget "
+            f"({budget:,}); searched every {step}th grid point ({thinned:,} candidates, {total:,} configurations) — "
+            "raise --search-budget for the full search"
+        )
+        ok = ok[np.ix_(idx, idx)]
+    say(f"{n} modules: scoring {total:,} configurations")
+
+    best_key: tuple[bool, float, float] | None = None
+    best_row: NDArray[np.int64] | None = None
+    n_hull = n_hold = 0
+    for block in iter_configurations(ok, n):
+        block = idx[block]
+        keep, holds, worst, margin = _score_block(block, cand, com, loads, radius, f_max, press, hull_rule)
+        if keep.size == 0:
+            continue
+        n_hull += int(keep.size)
+        n_hold += int(holds.sum())
+        # First maximum of (holds, worst, margin) in block order = lexicographically smallest row.
+        order = np.lexsort((-margin, -worst, ~holds))
+        k = int(order[0])
+        key = (bool(holds[k]), float(worst[k]), float(margin[k]))
+        if best_key is None or key > best_key:
+            best_key, best_row = key, block[keep[k]].copy()
+    if best_key is None:
+        return SearchResult(n, None, False, 0.0, -np.inf, total, 0, 0, thinned, step, tuple(messages))
+    assert best_row is not None
+    return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages))
+
+
+def brute_force_best(
+    cand: Candidates,
+    n: int,
+    com: NDArray[np.float64],
+    loads: Loads,
+    radius: float,
+    f_max: float,
+    press: float,
+    spacing: str = "cells",
+    footprint: float = 60.0,
+    hull_rule: str = "disks",
+) -> tuple[NDArray[np.int64] | None, tuple[bool, float, float] | None]:
+    """The same optimum by itertools over every subset, one at a time (the test oracle)."""
+    from itertools import combinations
+
+    from vacfix.configurations import compatible_pairs as pairs_ok
+
+    ok = pairs_ok(cand.points[:, :2], cand.cells, spacing, footprint)
+    best = None
+    best_key = None
+    for combo in combinations(range(cand.points.shape[0]), n):
+        if not all(ok[a, b] for a, b in combinations(combo, 2)):
+            continue
+        row = np.array(combo)[None]
+        keep, holds, worst, margin = _score_block(row, cand, com, loads, radius, f_max, press, hull_rule)
+        if keep.size == 0:
+            continue
+        key = (bool(holds[0]), float(worst[0]), float(margin[0]))
+        if best_key is None or key > best_key:
+            best, best_key = row[0], key
+    return best, best_key
