@@ -194,6 +194,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--table-z", type=float, metavar="MM", help="table height in the posed frame [lowest contact at mid-stroke]")
     g.add_argument("--search-budget", type=int, default=4_000_000, metavar="N",
                    help="most configurations scored per n before candidates are thinned [4,000,000]")
+    g.add_argument("--no-report", action="store_true", help="write plan.json and Table I only (no figures, cell sheet or report.html)")
 
 
 def plan_config_from_args(args: argparse.Namespace) -> Config:
@@ -215,7 +216,7 @@ def _thr(v: float) -> str:
     return "never" if not np.isfinite(v) else f"{v:.2f}"
 
 
-def summary(plan: Any, out: str | Path) -> str:
+def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
     """The one-screen summary of a plan."""
     part, cfg = plan.part, plan.config
     lines = [
@@ -257,7 +258,7 @@ def summary(plan: Any, out: str | Path) -> str:
             f"best {n}P: worst threshold {_thr(k.worst_threshold)} N, margin {k.margin:.1f} mm, "
             + (f"fails screws {', '.join(failing)}" if failing else "holds every screw")
         )
-    lines.append(f"wrote {Path(out) / 'plan.json'}, table1.csv/.md/.tex, stages.ply")
+    lines.append(f"wrote {Path(out) / 'plan.json'}, table1.csv/.md/.tex, stages.ply" + ("" if no_report else ", figures, cell_sheet.pdf, report.html"))
     return "\n".join(lines)
 
 
@@ -276,11 +277,42 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     result = make_plan(part, screw_file.screws, config=cfg, cup=args.cup, search_budget=args.search_budget, progress=con.progress)
     with atomic_output_dir(args.out, args.force) as tmp:
         con.progress("writing plan.json and Table I")
-        write_plan_folder(tmp, result)
+        data = write_plan_folder(tmp, result)
+        if not args.no_report:
+            from vacfix.report import write_report_files
+
+            con.progress("drawing the figures, the cell sheet and report.html")
+            write_report_files(data, tmp, np.asarray(result.part.mesh.vertices), np.asarray(result.part.mesh.faces))
     for w in result.warnings:
         con.warn(w)
-    con.out(summary(result, args.out))
+    con.out(summary(result, args.out, args.no_report))
     return 0 if result.holds_all else 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    import shutil
+
+    from vacfix.outdir import atomic_output_dir
+    from vacfix.planio import load_plan
+    from vacfix.report import load_plan_mesh, write_report_files
+
+    con = Console(args.quiet)
+    plan_path = Path(args.plan)
+    data = load_plan(plan_path)
+    plan_file = plan_path / "plan.json" if plan_path.is_dir() else plan_path
+    vertices, faces = load_plan_mesh(data, args.mesh)
+    out = Path(args.out) if args.out else plan_file.parent
+    with atomic_output_dir(out, args.force) as tmp:
+        if out.resolve() == plan_file.parent.resolve():
+            for f in plan_file.parent.iterdir():  # keep the plan's own files
+                if f.is_file() and f.name != ".vacfix-output":
+                    shutil.copy2(f, tmp / f.name)
+        else:
+            shutil.copy2(plan_file, tmp / "plan.json")
+        con.progress("drawing the figures, the cell sheet and report.html")
+        paths = write_report_files(data, tmp, vertices, faces)
+    con.out(f"wrote {len(paths)} files into {out} (report.html, figures, cell sheet)")
+    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -309,6 +341,15 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_options(p)
     add_output_options(p, None)
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("report", help="redraw the figures, cell sheet and report.html from a plan.json (no recomputation)")
+    p.add_argument("plan", help="plan.json, or the folder that holds it")
+    p.add_argument("--mesh", metavar="FILE", help="the mesh, if it has moved since the plan was made")
+    p.add_argument("--out", metavar="DIR", help="output folder [the plan's folder]")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder not written by vacfix")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--debug", action="store_true", help="show full tracebacks")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("demo", help="plan the bundled example casing (writes vacfix-demo/)")
     add_part_options(p)
