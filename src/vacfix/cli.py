@@ -183,6 +183,9 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     d = Config()
     g = p.add_argument_group("plan (paper defaults in brackets)")
     g.add_argument("--press", type=float, default=d.press_n, metavar="N", help=f"required press force [{d.press_n}]")
+    g.add_argument("--model", choices=["area", "point"], default=d.model,
+                   help="statics model that chooses the plan: area (ring contacts, friction, vacuum preload; LP) or point (the paper's) [area]")
+    g.add_argument("--mu", type=float, default=d.mu, help=f"friction coefficient for the area model [{d.mu}]")
     g.add_argument("--nmin", type=int, default=d.n_min, help=f"fewest modules [{d.n_min}]")
     g.add_argument("--nmax", type=int, default=d.n_max, help=f"most modules (up to 4) [{d.n_max}]")
     g.add_argument("--cell", type=float, default=d.cell_diagonal_mm, metavar="MM", help=f"cell diagonal d [{d.cell_diagonal_mm}]")
@@ -201,6 +204,8 @@ def plan_config_from_args(args: argparse.Namespace) -> Config:
     return config_from_args(
         args,
         press_n=args.press,
+        model=args.model,
+        mu=args.mu,
         n_min=args.nmin,
         n_max=args.nmax,
         cell_diagonal_mm=args.cell,
@@ -232,10 +237,12 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
     if c is None:
         lines.append("no configuration found")
         return "\n".join(lines)
-    verdict = "holds every screw" if c.holds_all else "does NOT hold every screw"
+    holds = c.holds_all_by(cfg.model)
+    verdict = "holds every screw" if holds else "does NOT hold every screw"
+    model_name = "area model (ring contacts, friction, vacuum preload)" if cfg.model == "area" else "point model (paper)"
     lines += [
         "",
-        f"PLAN: {c.n} balloon hands ({plan.cup.name}), point model (paper), {verdict} at {cfg.press_n:g} N; "
+        f"PLAN: {c.n} balloon hands ({plan.cup.name}), chosen by the {model_name}: {verdict} at {cfg.press_n:g} N; "
         f"COM margin {c.margin:.1f} mm; table at z = {plan.table_z_mm:.1f} mm",
     ]
     rows = [
@@ -246,17 +253,35 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
     lines.append(format_table(rows, ["module", "x mm", "y mm", "contact z mm", "tilt deg", "extension mm"], "rrrrrr"))
     lines.append("")
     rows = []
-    for v in c.verdicts:
+    disagree = []
+    for v, a in zip(c.verdicts, c.area):
         eq = "yes" if v.in_equilibrium else f"no ({v.residual_moment:.0f} N·mm)"
-        rows.append([v.screw.id, "holds" if v.holds else "FAILS", f"{v.worst_force:.2f}", _thr(v.threshold), eq])
-    lines.append(format_table(rows, ["screw", "verdict", "worst force N", "threshold N", "equilibrium"], "llrrl"))
+        cap = a.lp.capacity if a.lp.feasible_at_zero else 0.0
+        flag = "" if v.holds == a.lp_holds else "  <- models disagree"
+        if flag:
+            disagree.append(v.screw.id)
+        rows.append([v.screw.id, "holds" if v.holds else "FAILS", f"{v.worst_force:.2f}", _thr(v.threshold), eq,
+                     "holds" if a.lp_holds else "FAILS", _thr(cap),
+                     ("ok" if a.compliance_holds else "NO") + f" ({_thr(a.compliance.threshold)} N{', ' + a.compliance.first_limit if a.compliance.first_limit else ''})" + flag])
+    lines.append(format_table(
+        rows,
+        ["screw", "point", "worst force N", "threshold N", "equilibrium", "area LP", "capacity N", "compliance (first limit)"],
+        "llrrllrl",
+    ))
+    if disagree:
+        lines.append(f"the point and area models disagree on screw(s) {', '.join(disagree)}: the point model's least squares "
+                     "is not an equilibrium there (see the 'equilibrium' column)")
     others = [n for n, k in plan.by_n.items() if k is not None and n != c.n]
     for n in others:
         k = plan.by_n[n]
         failing = [v.screw.id for v in k.verdicts if not v.holds]
+        afail = [v.screw.id for v, a in zip(k.verdicts, k.area) if not a.lp_holds]
         lines.append(
-            f"best {n}P: worst threshold {_thr(k.worst_threshold)} N, margin {k.margin:.1f} mm, "
+            f"best {n}P: point model "
             + (f"fails screws {', '.join(failing)}" if failing else "holds every screw")
+            + f" (worst threshold {_thr(k.worst_threshold)} N); area model "
+            + (f"fails screws {', '.join(afail)}" if afail else "holds every screw")
+            + f" (worst capacity {_thr(k.area_worst_capacity)} N); margin {k.margin:.1f} mm"
         )
     lines.append(f"wrote {Path(out) / 'plan.json'}, table1.csv/.md/.tex, stages.ply" + ("" if no_report else ", figures, cell_sheet.pdf, report.html"))
     return "\n".join(lines)

@@ -76,8 +76,13 @@ class Config:
     residual_moment_tol: float = 1.0
     """Moment residual (N·mm) above which the solution is not an equilibrium."""
 
-    model: Literal["point", "area"] = "point"
-    """Statics model that chooses the plan."""
+    model: Literal["point", "area"] = "area"
+    """Statics model that chooses the plan: the area model's feasibility LP
+    (default), or the paper's point model (``"point"``). Both verdicts are
+    always reported."""
+    area_shortlist: int = 40
+    """Area model: configurations per n re-evaluated, the best by the point
+    key and the best by hull margin (each up to this many)."""
     mu: float = 0.5
     """Coulomb friction coefficient of the balloon on the part [0.5]."""
     ring_points: int = 12
@@ -133,6 +138,8 @@ class Config:
             raise ConfigError("max_rays must be >= 1")
         if self.footprint_mm is not None and not self.footprint_mm > 0:
             raise ConfigError("footprint_mm must be positive")
+        if self.area_shortlist < 1:
+            raise ConfigError("area_shortlist must be >= 1")
         if self.ring_points < 3 or self.friction_facets < 3:
             raise ConfigError("ring_points and friction_facets must be >= 3")
 

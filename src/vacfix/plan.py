@@ -13,9 +13,10 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from vacfix.area import AreaParams, AreaVerdict, evaluate_area
 from vacfix.candidates import find_candidates
 from vacfix.config import Config
-from vacfix.configurations import cell_of
+from vacfix.configurations import cell_of, hull_margin
 from vacfix.cups import CupModel, load_cup
 from vacfix.errors import ConfigError, NoCandidates
 from vacfix.mesh import PosedMesh, load_mesh
@@ -103,11 +104,29 @@ class Configuration:
     """(S, n) force per newton of press."""
     search: SearchResult
     """Counts from the search."""
+    area: tuple[AreaVerdict, ...] = ()
+    """Area-model verdicts, one per screw."""
+    chosen_by: str = "point"
+    """Which model picked this configuration among the candidates of its n."""
 
     @property
     def holds_all(self) -> bool:
         """Every screw held at the required press (point model)."""
         return all(v.holds for v in self.verdicts)
+
+    @property
+    def area_holds_all(self) -> bool:
+        """Every screw held at the required press by some admissible distribution (area LP)."""
+        return bool(self.area) and all(a.lp_holds for a in self.area)
+
+    @property
+    def area_worst_capacity(self) -> float:
+        """Smallest LP press capacity over the screws (N)."""
+        return min((a.lp.capacity if a.lp.feasible_at_zero else 0.0) for a in self.area) if self.area else 0.0
+
+    def holds_all_by(self, model: str) -> bool:
+        """Every screw held, by the named model."""
+        return self.area_holds_all if model == "area" else self.holds_all
 
     @property
     def worst_threshold(self) -> float:
@@ -154,9 +173,9 @@ class Plan:
 
     @property
     def holds_all(self) -> bool:
-        """Whether the chosen configuration holds every screw."""
+        """Whether the chosen configuration holds every screw, by the plan's model."""
         c = self.chosen
-        return bool(c is not None and c.holds_all)
+        return bool(c is not None and c.holds_all_by(self.config.model))
 
 
 def _placement(points: NDArray[np.float64], normals: NDArray[np.float64], record_index: NDArray[np.int64], cup: CupModel, table_z: float) -> tuple[Module, ...]:
@@ -196,7 +215,7 @@ def evaluate_configuration(
             screw=s,
             forces=f[k],
             threshold=float(st.threshold[0, k]),
-            holds=bool(st.threshold[0, k] >= config.press_n),
+            holds=bool(st.threshold[0, k] >= config.press_n and np.all(st.alpha[0, k] >= -cup.f_max_n)),
             residual_force=float(st.residual_force[0, k]),
             residual_moment=float(st.residual_moment[0, k]),
             in_equilibrium=bool(st.residual_force[0, k] <= config.residual_tol and st.residual_moment[0, k] <= config.residual_moment_tol),
@@ -204,6 +223,25 @@ def evaluate_configuration(
         for k, s in enumerate(screws)
     )
     return st, verdicts
+
+
+def area_params(cup: CupModel, config: Config) -> AreaParams:
+    """The area model's parameters from the cup and the config."""
+    return AreaParams(
+        radius=cup.radius_mm,
+        f_max=cup.f_max_n,
+        mu=config.mu,
+        ring_points=config.ring_points,
+        facets=config.friction_facets,
+        k_normal=cup.stiffness_normal_n_mm,
+        k_tangential=cup.stiffness_tangential_n_mm,
+    )
+
+
+def _area_key(verdicts: list[AreaVerdict], margin: float) -> tuple[bool, float, float]:
+    holds = all(v.lp_holds for v in verdicts)
+    worst = min((v.lp.capacity if v.lp.feasible_at_zero else 0.0) for v in verdicts)
+    return (holds, worst, margin)
 
 
 def _cells_message(cand: Candidates, n: int, side: float) -> str:
@@ -293,7 +331,7 @@ def plan(
         res = search_best(
             cand, n, part.com, loads, cup_model.radius_mm, cup_model.f_max_n, cfg.press_n,
             spacing=cfg.spacing, footprint=footprint, hull_rule=cfg.hull, budget=search_budget,
-            grid_step=cfg.grid_mm, progress=say,
+            grid_step=cfg.grid_mm, progress=say, shortlist=cfg.area_shortlist if cfg.model == "area" else 0,
         )
         searches[n] = res
         warnings.extend(res.messages)
@@ -301,39 +339,71 @@ def plan(
             warnings.append(_cells_message(cand, n, cfg.cell_side_mm) if cfg.spacing == "cells" else
                             f"no {n}-module configuration with modules at least {footprint:.0f} mm apart puts the COM inside the support region")
 
+    params = area_params(cup_model, cfg)
+    picked: dict[int, tuple[NDArray[np.int64], list[AreaVerdict] | None, float]] = {}
+    for n, res in searches.items():
+        if res.config is None:
+            continue
+        if cfg.model == "area":
+            rows = res.shortlist if res.shortlist is not None and len(res.shortlist) else res.config[None]
+            say(f"area model: re-evaluating {len(rows)} {n}-module configurations")
+            best = None
+            for row in rows:
+                margin = float(hull_margin(part.com[:2], cand.points[row][None, :, :2], cup_model.radius_mm, cfg.hull)[0])
+                verdicts = evaluate_area(cand.points[row], cand.normals[row], part.com, loads, params, cfg.press_n)
+                key = _area_key(verdicts, margin)
+                if best is None or key > best[0] or (key == best[0] and tuple(row) < tuple(best[1])):
+                    best = (key, row, verdicts, margin)
+            assert best is not None
+            picked[n] = (best[1], best[2], best[3])
+        else:
+            picked[n] = (res.config, None, res.margin)
+
+    def key_of(n: int) -> tuple[bool, float, float]:
+        row, verdicts, margin = picked[n]
+        if cfg.model == "area":
+            assert verdicts is not None
+            return _area_key(verdicts, margin)
+        r = searches[n]
+        return (r.holds_all, r.worst_threshold, r.margin)
+
     # Fewest modules that hold every screw; otherwise the best worst-screw threshold.
-    chosen_n = next((n for n, r in searches.items() if r.config is not None and r.holds_all), None)
-    if chosen_n is None:
-        found = [(r.worst_threshold, r.margin, -n, n) for n, r in searches.items() if r.config is not None]
-        chosen_n = max(found)[3] if found else None
+    chosen_n = next((n for n in sorted(picked) if key_of(n)[0]), None)
+    if chosen_n is None and picked:
+        chosen_n = max(picked, key=lambda n: (key_of(n)[1], key_of(n)[2], -n))
 
     if cfg.table_z_mm is not None:
         table_z = float(cfg.table_z_mm)
     elif chosen_n is not None:
-        chosen_pts = cand.points[searches[chosen_n].config]  # type: ignore[index]
+        chosen_pts = cand.points[picked[chosen_n][0]]
         table_z = float(chosen_pts[:, 2].min() - cup_model.base_height_mm - cup_model.stroke_mm / 2)
     else:
         table_z = float(lo[2] - cup_model.base_height_mm - cup_model.stroke_mm / 2)
 
     by_n: dict[int, Configuration | None] = {}
     for n, res in searches.items():
-        if res.config is None:
+        if n not in picked:
             by_n[n] = None
             continue
-        pts, nrm = cand.points[res.config], cand.normals[res.config]
+        row, verdicts_area, margin = picked[n]
+        pts, nrm = cand.points[row], cand.normals[row]
         st, verdicts = evaluate_configuration(pts, nrm, part, screw_list, cup_model, cfg)
-        rec_idx = cand.record_index[res.config]
+        if verdicts_area is None:
+            verdicts_area = evaluate_area(pts, nrm, part.com, loads, params, cfg.press_n)
+        rec_idx = cand.record_index[row]
         by_n[n] = Configuration(
             n=n,
             record_index=rec_idx,
             points=pts,
             normals=nrm,
-            margin=res.margin,
+            margin=margin,
             modules=_placement(pts, nrm, rec_idx, cup_model, table_z),
             verdicts=verdicts,
             alpha=st.alpha[0],
             beta=st.beta[0],
             search=res,
+            area=tuple(verdicts_area),
+            chosen_by=cfg.model,
         )
     chosen = by_n.get(chosen_n) if chosen_n is not None else None
     if chosen is not None:
@@ -343,12 +413,20 @@ def plan(
                     f"module {m.id} needs an actuator extension of {m.extension_mm:.1f} mm, outside the "
                     f"0-{cup_model.stroke_mm:.0f} mm stroke: raise or lower the table (--table-z) or use a longer actuator"
                 )
-        if not chosen.holds_all:
-            failing = [v for v in chosen.verdicts if not v.holds]
+        if not chosen.holds_all_by(cfg.model):
+            if cfg.model == "area":
+                detail = ", ".join(
+                    f"{v.screw.id} (an admissible distribution exists only up to {a.lp.capacity if a.lp.feasible_at_zero else 0.0:.2f} N)"
+                    for v, a in zip(chosen.verdicts, chosen.area) if not a.lp_holds
+                )
+            else:
+                detail = ", ".join(
+                    f"{v.screw.id} (needs {-v.worst_force:.2f} N of suction > {cup_model.f_max_n:g} N; holds up to {v.threshold:.2f} N)"
+                    for v in chosen.verdicts if not v.holds
+                )
             warnings.append(
-                f"no configuration of {cfg.n_min}-{cfg.n_max} modules holds every screw at {cfg.press_n:g} N; "
-                f"the best ({chosen.n} modules) fails screw(s) "
-                + ", ".join(f"{v.screw.id} (needs {-v.worst_force:.2f} N of suction > {cup_model.f_max_n:g} N; holds up to {v.threshold:.2f} N)" for v in failing)
+                f"no configuration of {cfg.n_min}-{cfg.n_max} modules holds every screw at {cfg.press_n:g} N ({cfg.model} model); "
+                f"the best ({chosen.n} modules) fails screw(s) {detail}"
             )
         off = [v.screw.id for v in chosen.verdicts if v.holds and not v.in_equilibrium]
         if off:

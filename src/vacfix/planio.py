@@ -101,6 +101,25 @@ def configuration_dict(c: Configuration) -> dict[str, Any]:
         ],
         "alpha": _r(c.alpha, 8),
         "beta": _r(c.beta, 10),
+        "chosen_by": c.chosen_by,
+        "area_holds_all": c.area_holds_all,
+        "area_worst_capacity_n": _r(c.area_worst_capacity, 4),
+        "area": [
+            {
+                "id": v.screw.id,
+                "lp_feasible_at_zero": a.lp.feasible_at_zero,
+                "lp_capacity_n": _r(a.lp.capacity, 4),
+                "lp_holds": a.lp_holds,
+                "compliance_threshold_n": _r(a.compliance.threshold, 4),
+                "compliance_first_limit": a.compliance.first_limit,
+                "compliance_holds": a.compliance_holds,
+                "cup_forces_n": _r(a.cup_forces, 4),
+                "displacement_mm": _r(a.displacement_mm, 5),
+                "tilt_deg": _r(a.tilt_deg, 5),
+                "agree_with_point": bool(a.lp_holds == v.holds),
+            }
+            for v, a in zip(c.verdicts, c.area)
+        ],
     }
 
 
@@ -189,6 +208,10 @@ def plan_dict(plan: Plan, created: str | None = None) -> dict[str, Any]:
         "plan": {
             "n": plan.chosen_n,
             "model": cfg.model,
+            "disagreements": [
+                {"id": v.screw.id, "point_holds": v.holds, "area_holds": a.lp_holds}
+                for v, a in zip(chosen.verdicts, chosen.area) if v.holds != a.lp_holds
+            ] if chosen is not None else [],
             "holds_all": plan.holds_all,
             "modules": configuration_dict(chosen)["modules"] if chosen is not None else [],
         },

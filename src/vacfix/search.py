@@ -67,6 +67,9 @@ class SearchResult:
     """Sub-grid step used for thinning (1: none)."""
     messages: tuple[str, ...] = field(default_factory=tuple)
     """Why there is no configuration, or how the search was limited."""
+    shortlist: NDArray[np.int64] | None = None
+    """(K, n) runners-up for the area model's re-evaluation: the best rows by the
+    point key and by hull margin (candidate indices, best first, deduplicated)."""
 
 
 def _score_block(
@@ -90,7 +93,7 @@ def _score_block(
     alpha, beta = affine_forces(a, loads)
     threshold = overload_threshold(alpha, beta, f_max)  # (m, S)
     worst = threshold.min(axis=1)
-    holds = worst >= press
+    holds = (worst >= press) & np.all(alpha >= -f_max, axis=(1, 2))
     return keep, holds, worst, margin[keep]
 
 
@@ -108,8 +111,13 @@ def search_best(
     budget: int = 20_000_000,
     grid_step: float = 2.0,
     progress: Callable[[str], None] | None = None,
+    shortlist: int = 0,
 ) -> SearchResult:
-    """The best n-module configuration by SPEC's key, searched exhaustively."""
+    """The best n-module configuration by SPEC's key, searched exhaustively.
+
+    With ``shortlist`` > 0, also keep that many runners-up by the point key
+    and that many by hull margin (for the area model to re-evaluate).
+    """
     say = progress or (lambda _m: None)
     all_idx = np.arange(cand.points.shape[0])
     ok = compatible_pairs(cand.points[:, :2], cand.cells, spacing, footprint)
@@ -135,6 +143,10 @@ def search_best(
     best_key: tuple[bool, float, float] | None = None
     best_row: NDArray[np.int64] | None = None
     n_hull = n_hold = 0
+    top_rows = np.zeros((0, n), np.int64)
+    top_keys = np.zeros((0, 3))
+    wide_rows = np.zeros((0, n), np.int64)
+    wide_margin = np.zeros(0)
     for block in iter_configurations(ok, n):
         block = idx[block]
         keep, holds, worst, margin = _score_block(block, cand, com, loads, radius, f_max, press, hull_rule)
@@ -148,10 +160,27 @@ def search_best(
         key = (bool(holds[k]), float(worst[k]), float(margin[k]))
         if best_key is None or key > best_key:
             best_key, best_row = key, block[keep[k]].copy()
+        if shortlist:
+            rows = block[keep]
+            cand_keys = np.column_stack([holds.astype(float), worst, margin])
+            top_rows = np.concatenate([top_rows, rows[order[:shortlist]]])
+            top_keys = np.concatenate([top_keys, cand_keys[order[:shortlist]]])
+            o = np.lexsort((-top_keys[:, 2], -top_keys[:, 1], -top_keys[:, 0]), axis=0)[:shortlist]
+            top_rows, top_keys = top_rows[o], top_keys[o]
+            om = np.argsort(-margin, kind="stable")[:shortlist]
+            wide_rows = np.concatenate([wide_rows, rows[om]])
+            wide_margin = np.concatenate([wide_margin, margin[om]])
+            o = np.argsort(-wide_margin, kind="stable")[:shortlist]
+            wide_rows, wide_margin = wide_rows[o], wide_margin[o]
+    short = None
+    if shortlist:
+        both = np.concatenate([top_rows, wide_rows])
+        _, first = np.unique(both, axis=0, return_index=True)
+        short = both[np.sort(first)]
     if best_key is None:
         return SearchResult(n, None, False, 0.0, -np.inf, total, 0, 0, thinned, step, tuple(messages))
     assert best_row is not None
-    return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages))
+    return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages), short)
 
 
 def brute_force_best(
