@@ -163,14 +163,23 @@ def write_report(view: PlanView, folder: Path, figure_paths: list[Path], vertice
     for key in sorted(view.configs):
         c = view.configs[key]
         rows, cls = [], []
+        area = {a["id"]: a for a in c.raw.get("area", [])}
         for s in c.raw["screws"]:
+            a = area.get(s["id"], {})
+            lp = "holds" if a.get("lp_holds") else ("FAILS" if a else "")
+            comp = ("ok" if a.get("compliance_holds") else "NO") + (f" ({a['compliance_first_limit']} at {_thr(a['compliance_threshold_n'])} N)" if a.get("compliance_first_limit") else "") if a else ""
             rows.append([s["id"], "holds" if s["holds"] else "FAILS", f"{s['worst_force_n']:.2f}", _thr(s["threshold_n"]),
-                         "yes" if s["in_equilibrium"] else f"no ({s['residual_moment_nmm']:.0f} N·mm, {s['residual_force_n']:.2f} N)"]
+                         "yes" if s["in_equilibrium"] else f"no ({s['residual_moment_nmm']:.0f} N·mm, {s['residual_force_n']:.2f} N)",
+                         lp, _thr(a.get("lp_capacity_n")) if a else "", comp]
                         + [f"{f:.2f}" for f in s["forces_n"]])
-            cls.append(["", "ok" if s["holds"] else "fail", "", "", ""] + ["fail" if f < -view.f_max else "" for f in s["forces_n"]])
-        parts.append(f"<h2>Best {key}P: per-screw verdicts (point model){' — the plan' if key == n else ''}</h2>"
-                     + _table(["screw", "verdict", "worst force N", "threshold N", "equilibrium"] + [f"B{j + 1} N" for j in range(c.n)], rows, cls)
-                     + f"<p class='note'>COM margin {c.margin:.1f} mm. Forces at {view.press:g} N press; negative = suction, limit -{view.f_max:g} N.</p>")
+            cls.append(["", "ok" if s["holds"] else "fail", "", "", "", "ok" if a.get("lp_holds") else "fail", "", "ok" if a.get("compliance_holds") else "fail"]
+                       + ["fail" if f < -view.f_max else "" for f in s["forces_n"]])
+        parts.append(f"<h2>Best {key}P: per-screw verdicts{' — the plan' if key == n else ''}</h2>"
+                     + _table(["screw", "point model", "worst force N", "threshold N", "equilibrium", "area LP", "LP capacity N", "compliance"]
+                              + [f"B{j + 1} N (point)" for j in range(c.n)], rows, cls)
+                     + f"<p class='note'>COM margin {c.margin:.1f} mm. Point-model forces at {view.press:g} N press; negative = suction, limit -{view.f_max:g} N. "
+                     "Area LP: whether any admissible ring-force distribution (friction, vacuum preload) holds, and up to which press; "
+                     "compliance: what spring balloons actually do, and the first limit they reach.</p>")
     names = {p.stem: p for p in figure_paths if p.suffix == ".png"}
     captions = {
         "fig_step1-4": "Support point selection pipeline (Steps 1-4).",
