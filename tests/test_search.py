@@ -107,3 +107,15 @@ def test_too_few_cells_is_said_plainly():
     result = plan(box, screws, mass_kg=0.2, config=Config(n_min=2, n_max=4, cell_diagonal_mm=120.0))
     assert result.by_n[4] is None
     assert any("cell" in w and "4-module" in w for w in result.warnings)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_cell_count_formula_matches_enumeration(n):
+    from vacfix.search import elementary_symmetric
+
+    rng = np.random.default_rng(10 + n)
+    xy = rng.uniform(0, 200, (30, 2))
+    cells = cell_of(xy, np.zeros(2), 42.43)
+    ok = compatible_pairs(xy, cells, "cells", 60.0)
+    _, per_cell = np.unique(cells, axis=0, return_counts=True)
+    assert elementary_symmetric(per_cell, n) == count_configurations(ok, n) == len(brute_force_configurations(ok, n))

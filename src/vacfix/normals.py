@@ -40,7 +40,7 @@ def knn_neighbourhoods(
     width = k
     while pending.size:
         kq = min(n, k + extra)
-        _, idx = tree.query(points[pending], k=kq)
+        _, idx = tree.query(points[pending], k=kq, workers=-1)
         idx = np.asarray(idx, dtype=np.int64).reshape(pending.size, kq)
         # Exact squared distances from the coordinates, so equal distances compare equal.
         d2 = np.sum((points[idx] - points[pending][:, None, :]) ** 2, axis=2)  # (P, kq)

@@ -132,6 +132,7 @@ class VerticalRayCaster:
         self._dy = np.ascontiguousarray((end[..., 1] - start[..., 1]).T)
         self._sign = np.ascontiguousarray(np.where(swap, -1.0, 1.0).T)
         self._z = np.ascontiguousarray(ccw[:, :, 2].T)  # (3, F') z of a, b, c
+        self._zmin = tri[:, :, 2].min(axis=1)  # (F',)
         self.lo = tri[:, :, :2].min(axis=1)  # (F', 2)
         self.hi = tri[:, :, :2].max(axis=1)
         self._buckets: tuple[float, NDArray[np.float64], int, int, NDArray[np.int64], NDArray[np.int64]] | None = None
@@ -251,8 +252,12 @@ class VerticalRayCaster:
             self._buckets = (size, lo, nbx, nby, start.astype(np.int64), face[order])
         return self._buckets
 
-    def cast_points(self, xy: NDArray[np.float64]) -> Hits:
-        """Every hit of a +Z ray at each (x, y); ``Hits.ray`` indexes ``xy``."""
+    def cast_points(self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None = None) -> Hits:
+        """Every hit of a +Z ray at each (x, y); ``Hits.ray`` indexes ``xy``.
+
+        With ``z_max`` (one per ray), faces lying wholly above it are skipped:
+        every hit at or below z_max is still found.
+        """
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if self.n_faces == 0 or xy.shape[0] == 0:
             return self._finish([])
@@ -267,13 +272,20 @@ class VerticalRayCaster:
             pair_ray = np.repeat(rays, c)
             local = np.arange(pair_ray.shape[0]) - np.repeat(np.cumsum(c) - c, c)
             pair_face = face_sorted[start[bucket[pair_ray]] + local]
+            if z_max is not None:
+                low = self._zmin[pair_face] <= z_max[pair_ray]
+                pair_face, pair_ray = pair_face[low], pair_ray[low]
             parts.append(self._collect(pair_face, pair_ray, xy[pair_ray, 0], xy[pair_ray, 1]))
         return self._finish(parts)
 
-    def first_hit_z(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(M,) height of the lowest hit of a +Z ray at each (x, y); +inf for a miss."""
+    def first_hit_z(self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """(M,) height of the lowest hit of a +Z ray at each (x, y); +inf for a miss.
+
+        With ``z_max``, a ray whose lowest hit is above its z_max may report
+        +inf or any hit above z_max (callers only ask whether it is below).
+        """
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        hits = self.cast_points(xy)
+        hits = self.cast_points(xy, z_max)
         out = np.full(xy.shape[0], np.inf)
         np.minimum.at(out, hits.ray, hits.z)
         return out

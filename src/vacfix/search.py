@@ -17,6 +17,7 @@ thinned to a coarser sub-grid first, and the plan says so.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -72,6 +73,73 @@ class SearchResult:
     point key and by hull margin (candidate indices, best first, deduplicated)."""
 
 
+class GramScorer:
+    """Point-model forces of many configurations from per-candidate precomputation.
+
+    Column c of every equilibrium matrix is a_c = [n_c; (p_c - com) x n_c],
+    whatever configuration it is in, so A^T A is a gather from the (C, C) Gram
+    matrix of the candidates and A^T b from (C, S) products: the normal
+    equations of a configuration cost a few dozen flops. Rank-deficient or
+    ill-conditioned configurations fall back to the SVD pseudo-inverse.
+    """
+
+    def __init__(self, cand: Candidates, com: NDArray[np.float64], loads: Loads) -> None:
+        self.cand, self.com, self.loads = cand, com, loads
+        cols = np.concatenate([cand.normals, np.cross(cand.points - com, cand.normals)], axis=1)  # (C, 6)
+        self.gram = cols @ cols.T  # (C, C)
+        b0 = loads.b_gravity[None, :] + loads.b_torque  # (S, 6)
+        self.rhs = np.concatenate([cols @ b0.T, cols @ loads.b_press.T], axis=1)  # (C, 2S): gravity+torque, press
+        self.n_screws = b0.shape[0]
+
+    def forces(self, rows: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """alpha, beta (m, S, n) for configurations rows (m, n)."""
+        m, n = rows.shape
+        g = self.gram[rows[:, :, None], rows[:, None, :]]  # (m, n, n)
+        rhs = self.rhs[rows]  # (m, n, 2S)
+        scale = np.einsum("mii->m", g) / n
+        if n == 2:
+            det = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
+            inv = np.empty_like(g)
+            inv[:, 0, 0], inv[:, 1, 1] = g[:, 1, 1], g[:, 0, 0]
+            inv[:, 0, 1] = inv[:, 1, 0] = -g[:, 0, 1]
+            good = det > 1e-9 * scale**2
+        elif n == 3:
+            inv = np.empty_like(g)
+            inv[:, 0, 0] = g[:, 1, 1] * g[:, 2, 2] - g[:, 1, 2] ** 2
+            inv[:, 0, 1] = inv[:, 1, 0] = g[:, 0, 2] * g[:, 1, 2] - g[:, 0, 1] * g[:, 2, 2]
+            inv[:, 0, 2] = inv[:, 2, 0] = g[:, 0, 1] * g[:, 1, 2] - g[:, 0, 2] * g[:, 1, 1]
+            inv[:, 1, 1] = g[:, 0, 0] * g[:, 2, 2] - g[:, 0, 2] ** 2
+            inv[:, 1, 2] = inv[:, 2, 1] = g[:, 0, 1] * g[:, 0, 2] - g[:, 0, 0] * g[:, 1, 2]
+            inv[:, 2, 2] = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
+            det = g[:, 0, 0] * inv[:, 0, 0] + g[:, 0, 1] * inv[:, 1, 0] + g[:, 0, 2] * inv[:, 2, 0]
+            good = det > 1e-9 * scale**3
+        else:
+            inv = np.zeros_like(g)
+            det = np.linalg.det(g)
+            good = det > 1e-9 * scale**n
+            if np.any(good):
+                inv[good] = np.linalg.inv(g[good]) * det[good, None, None]
+        det_safe = np.where(good, det, 1.0)
+        x = np.matmul(inv, rhs) / det_safe[:, None, None]  # (m, n, 2S)
+        x = x.transpose(0, 2, 1)  # (m, 2S, n)
+        s = self.n_screws
+        alpha, beta = x[:, :s], x[:, s:]
+        bad = np.flatnonzero(~good)
+        if bad.size:
+            a = build_equilibrium(self.cand.points[rows[bad]], self.cand.normals[rows[bad]], self.com)
+            alpha[bad], beta[bad] = affine_forces(a, self.loads)
+        return alpha, beta
+
+
+def elementary_symmetric(counts: NDArray[np.int64], n: int) -> int:
+    """e_n of the counts: the number of ways to pick n items from n distinct groups."""
+    e = [1] + [0] * n
+    for c in counts.tolist():
+        for k in range(n, 0, -1):
+            e[k] += e[k - 1] * int(c)
+    return e[n]
+
+
 def _score_block(
     block: NDArray[np.int64],
     cand: Candidates,
@@ -81,6 +149,7 @@ def _score_block(
     f_max: float,
     press: float,
     hull_rule: str,
+    scorer: GramScorer | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """Rows of the block that pass the hull test, with holds_all, worst threshold, margin."""
     xy = cand.points[block][:, :, :2]  # (m, n, 2)
@@ -89,8 +158,11 @@ def _score_block(
     if keep.size == 0:
         return keep, np.zeros(0, bool), np.zeros(0), np.zeros(0)
     rows = block[keep]
-    a = build_equilibrium(cand.points[rows], cand.normals[rows], com)
-    alpha, beta = affine_forces(a, loads)
+    if scorer is None:
+        a = build_equilibrium(cand.points[rows], cand.normals[rows], com)
+        alpha, beta = affine_forces(a, loads)
+    else:
+        alpha, beta = scorer.forces(rows)
     threshold = overload_threshold(alpha, beta, f_max)  # (m, S)
     worst = threshold.min(axis=1)
     holds = (worst >= press) & np.all(alpha >= -f_max, axis=(1, 2))
@@ -120,24 +192,34 @@ def search_best(
     """
     say = progress or (lambda _m: None)
     all_idx = np.arange(cand.points.shape[0])
-    ok = compatible_pairs(cand.points[:, :2], cand.cells, spacing, footprint)
-    total = count_configurations(ok, n)
     messages: list[str] = []
+
+    def estimate(sel: NDArray[np.int64]) -> int:
+        """Configurations among the selected candidates, without a (C, C) matrix where that is big."""
+        if spacing == "cells":  # exact: n candidates from n distinct cells
+            _, per_cell = np.unique(cand.cells[sel], axis=0, return_counts=True)
+            return elementary_symmetric(per_cell, n)
+        if sel.size <= 3000:
+            return count_configurations(compatible_pairs(cand.points[sel, :2], cand.cells[sel], spacing, footprint), n)
+        return math.comb(int(sel.size), n)  # an upper bound for the distance rule
+
     step, idx, thinned = 1, all_idx, None
+    total = estimate(idx)
     while total > budget:
         step += 1
         ij = np.round(cand.points[:, :2] / grid_step).astype(np.int64)
         idx = all_idx[(ij[:, 0] % step == 0) & (ij[:, 1] % step == 0)]
-        sub = ok[np.ix_(idx, idx)]
-        total = count_configurations(sub, n)
+        total = estimate(idx)
         thinned = int(idx.size)
+    ok = compatible_pairs(cand.points[idx, :2], cand.cells[idx], spacing, footprint)
+    total = estimate(idx) if spacing == "cells" else count_configurations(ok, n)
     if thinned is not None:
         messages.append(
             f"{n} modules: {cand.points.shape[0]:,} candidates give more configurations than the search budget "
             f"({budget:,}); searched every {step}th grid point ({thinned:,} candidates, {total:,} configurations) — "
             "raise --search-budget for the full search"
         )
-        ok = ok[np.ix_(idx, idx)]
+    sub = Candidates(cand.points[idx], cand.normals[idx], cand.cells[idx], cand.record_index[idx])
     say(f"{n} modules: scoring {total:,} configurations")
 
     best_key: tuple[bool, float, float] | None = None
@@ -147,9 +229,10 @@ def search_best(
     top_keys = np.zeros((0, 3))
     wide_rows = np.zeros((0, n), np.int64)
     wide_margin = np.zeros(0)
-    for block in iter_configurations(ok, n):
-        block = idx[block]
-        keep, holds, worst, margin = _score_block(block, cand, com, loads, radius, f_max, press, hull_rule)
+    scorer = GramScorer(sub, com, loads)
+    for local in iter_configurations(ok, n):
+        keep, holds, worst, margin = _score_block(local, sub, com, loads, radius, f_max, press, hull_rule, scorer)
+        block = idx[local]
         if keep.size == 0:
             continue
         n_hull += int(keep.size)
@@ -201,13 +284,14 @@ def brute_force_best(
     from vacfix.configurations import compatible_pairs as pairs_ok
 
     ok = pairs_ok(cand.points[:, :2], cand.cells, spacing, footprint)
+    scorer = GramScorer(cand, com, loads)
     best = None
     best_key = None
     for combo in combinations(range(cand.points.shape[0]), n):
         if not all(ok[a, b] for a, b in combinations(combo, 2)):
             continue
         row = np.array(combo)[None]
-        keep, holds, worst, margin = _score_block(row, cand, com, loads, radius, f_max, press, hull_rule)
+        keep, holds, worst, margin = _score_block(row, cand, com, loads, radius, f_max, press, hull_rule, scorer)
         if keep.size == 0:
             continue
         key = (bool(holds[0]), float(worst[0]), float(margin[0]))

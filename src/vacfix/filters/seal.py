@@ -24,11 +24,14 @@ def seal_disk_offsets(radius: float, n_rays: int) -> NDArray[np.float64]:
     return np.column_stack([rho * np.cos(t), rho * np.sin(t)])
 
 
-def _first_hit_dz(caster: VerticalRayCaster, points: NDArray[np.float64], offsets: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(N, m) |z_first - z_p| for rays at points + offsets (inf where a ray misses)."""
+def _first_hit_dz(caster: VerticalRayCaster, points: NDArray[np.float64], offsets: NDArray[np.float64], height: float) -> NDArray[np.float64]:
+    """(N, m) |z_first - z_p| for rays at points + offsets; > height (or inf) wherever the
+    first surface is not within height of z_p."""
     n, m = points.shape[0], offsets.shape[0]
     xy = (points[:, None, :2] + offsets[None, :, :]).reshape(-1, 2)  # (N*m, 2)
-    z = caster.first_hit_z(xy).reshape(n, m)
+    # Only surfaces up to z_p + h can decide the test: skip faces wholly above.
+    z_max = np.repeat(points[:, 2] + height, m)
+    z = caster.first_hit_z(xy, z_max).reshape(n, m)
     return np.abs(z - points[:, 2:3])
 
 
@@ -54,13 +57,13 @@ def filter_seal(
     n = points.shape[0]
     if n == 0:
         return np.zeros(0, bool), np.zeros(0), np.zeros(0, bool)
-    dz = _first_hit_dz(caster, points, seal_ring_offsets(radius, n_rays))
+    dz = _first_hit_dz(caster, points, seal_ring_offsets(radius, n_rays), height)
     hit_ratio = np.count_nonzero(dz <= height, axis=1) / n_rays
     # Compare counts, not floats: 54/60 must pass tau = 0.9.
     keep = np.count_nonzero(dz <= height, axis=1) >= np.ceil(ratio * n_rays - 1e-9)
     disk_ok = np.ones(n, dtype=bool)
     if disk_rays > 0:
-        dzd = _first_hit_dz(caster, points, seal_disk_offsets(radius, disk_rays))
+        dzd = _first_hit_dz(caster, points, seal_disk_offsets(radius, disk_rays), height)
         disk_ok = np.all(dzd <= height, axis=1)
         keep &= disk_ok
     return keep, hit_ratio, disk_ok

@@ -1,0 +1,389 @@
+"""vacfix benchmark: one command, a table, baselines measured in the same run.
+
+    python benchmarks/run.py            # full run, writes docs/benchmarks.md and benchmarks/results.json
+    python benchmarks/run.py --quick    # fewer repeats and a shorter scaling series
+
+Each case runs in a fresh subprocess (so its peak RSS is its own) and is
+repeated; the table shows medians. Baselines: trimesh's RayMeshIntersector
+(Embree through ``embreex`` when installed, else trimesh's numpy intersector)
+on the same vertical rays; per-point ``numpy.linalg.svd`` in a loop for the
+normals; itertools brute force for the search.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+MESHES = REPO.parent / "shared" / "meshes"
+
+
+# --- cases (run in a child process) -------------------------------------------------
+
+
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid: float, model: str, budget: int) -> dict[str, Any]:
+    """Every stage of a plan, timed."""
+    import numpy as np
+
+    from vacfix.candidates import find_candidates
+    from vacfix.config import Config
+    from vacfix.mesh import load_mesh
+    from vacfix.plan import plan
+    from vacfix.raycast import GridSpec, VerticalRayCaster
+
+    t0 = time.perf_counter()
+    part = load_mesh(mesh, units=units, up=up, mass_kg=mass)
+    t_load = time.perf_counter() - t0
+    cfg = Config(grid_mm=grid, model=model)
+    marks: list[tuple[str, float]] = []
+    t1 = time.perf_counter()
+    result = plan(part, screws, config=cfg, search_budget=budget, progress=lambda m: marks.append((m, time.perf_counter())))
+    t_plan = time.perf_counter() - t1
+    # Stage durations from the progress marks.
+    stages: dict[str, float] = {}
+    ends = [m[1] for m in marks[1:]] + [t1 + t_plan]
+    for (msg, start), end in zip(marks, ends):
+        key = msg.split(":")[0] if msg.startswith(("step 1", "step 2", "step 3")) else msg.split(" over ")[0].split(":")[0]
+        if msg.startswith("step 1: normals"):
+            key = "step 1 normals"
+        elif msg.startswith("step 1: casting"):
+            key = "step 1 ray grid"
+        stages[key] = stages.get(key, 0.0) + (end - start)
+    # Ray grid alone, repeated, for rays per second.
+    caster = VerticalRayCaster(part.mesh.vertices, part.mesh.faces)
+    grid_spec = GridSpec.over_bounds(part.bounds[0], part.bounds[1], grid)
+    t2 = time.perf_counter()
+    hits = caster.cast_grid(grid_spec)
+    t_rays = time.perf_counter() - t2
+    counts = result.record.counts()
+    searches = {n: s.n_configurations for n, s in result.searches.items()}
+    del np, find_candidates
+    return {
+        "faces": int(len(part.mesh.faces)),
+        "load_s": t_load,
+        "plan_s": t_plan,
+        "stages": stages,
+        "rays": grid_spec.n_rays,
+        "hits": len(hits),
+        "ray_grid_s": t_rays,
+        "counts": counts,
+        "configurations": searches,
+        "thinned": {n: s.thinned_to for n, s in result.searches.items()},
+        "chosen_n": result.chosen_n,
+        "peak_mb": _peak_mb(),
+    }
+
+
+def case_rays_baseline(mesh: str, units: str, up: str, grid: float) -> dict[str, Any]:
+    """The same vertical rays through trimesh (Embree if installed), and the hit sets compared."""
+    import numpy as np
+    import trimesh
+
+    from vacfix.mesh import load_mesh
+    from vacfix.raycast import GridSpec, VerticalRayCaster
+
+    part = load_mesh(mesh, units=units, up=up, mass_kg=1.0)
+    m = part.mesh
+    grid_spec = GridSpec.over_bounds(part.bounds[0], part.bounds[1], grid)
+    xy = grid_spec.ray_xy(np.arange(grid_spec.n_rays))
+    t = time.perf_counter()
+    caster = VerticalRayCaster(m.vertices, m.faces)
+    ours = caster.cast_grid(grid_spec)
+    t_ours = time.perf_counter() - t
+    if trimesh.ray.has_embree:
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+        name = "trimesh + Embree (embreex)"
+    else:
+        from trimesh.ray.ray_triangle import RayMeshIntersector  # type: ignore[assignment]
+
+        name = "trimesh numpy intersector"
+    origins = np.column_stack([xy, np.full(len(xy), part.bounds[0, 2] - 10.0)])
+    dirs = np.tile([0.0, 0.0, 1.0], (len(xy), 1))
+    t = time.perf_counter()
+    ref = RayMeshIntersector(m)
+    loc, ray_idx, _ = ref.intersects_location(origins, dirs, multiple_hits=True)
+    t_ref = time.perf_counter() - t
+    c_ours = np.bincount(ours.ray, minlength=len(xy))
+    c_ref = np.bincount(ray_idx, minlength=len(xy))
+    same_rays = float(np.mean(c_ours == c_ref))
+    return {
+        "baseline": name,
+        "rays": len(xy),
+        "ours_s": t_ours,
+        "baseline_s": t_ref,
+        "ours_hits": len(ours),
+        "baseline_hits": int(len(loc)),
+        "rays_with_equal_hit_count": same_rays,
+        "peak_mb": _peak_mb(),
+    }
+
+
+def case_normals_baseline(n_sample: int = 1500) -> dict[str, Any]:
+    """Batched normals vs a per-point numpy.linalg.svd loop (on a subsample, extrapolated)."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    from vacfix.candidates import find_candidates
+    from vacfix.examples import CASING_MESH
+    from vacfix.mesh import load_mesh
+    from vacfix.normals import estimate_normals
+
+    part = load_mesh(CASING_MESH, mass_kg=1.19)
+    pts = find_candidates(part).points
+    t = time.perf_counter()
+    fast = estimate_normals(pts, 50)
+    t_fast = time.perf_counter() - t
+    sub = np.random.default_rng(0).choice(len(pts), n_sample, replace=False)
+    tree = cKDTree(pts)
+    t = time.perf_counter()
+    slow = []
+    for i in sub:
+        _, nb = tree.query(pts[i], k=50)
+        x = pts[nb] - pts[nb].mean(axis=0)
+        v = np.linalg.svd(x)[2][-1]
+        slow.append(v if v[2] >= 0 else -v)
+    t_slow = (time.perf_counter() - t) * len(pts) / n_sample
+    agree = np.degrees(np.arccos(np.clip(np.abs(np.sum(np.array(slow) * fast[sub], axis=1)), 0, 1)))
+    return {"points": len(pts), "ours_s": t_fast, "baseline_s_extrapolated": t_slow, "median_angle_deg": float(np.median(agree)),
+            "peak_mb": _peak_mb()}
+
+
+def _synthetic_candidates(c: int, seed: int = 0):
+    import numpy as np
+
+    from vacfix.configurations import cell_of
+    from vacfix.screws import Screw
+    from vacfix.search import Candidates
+    from vacfix.statics import build_loads
+
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform([-100, -60], [100, 60], (c, 2))
+    pts = np.column_stack([xy, 8 * (xy[:, 0] / 100) ** 2 + 5 * (xy[:, 1] / 60) ** 2])
+    nrm = np.column_stack([-16 * xy[:, 0] / 1e4, -10 * xy[:, 1] / 3600, np.ones(c)])
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    com = np.array([7.7, -3.2, 26.9])
+    screws = [Screw(id=str(k), position=np.array([x, y, 64.0]), axis=np.array([0, 0, -1.0]))
+              for k, (x, y) in enumerate([(-85, 50), (-45, 20), (-45, -20), (0, 45), (85, -50), (0, 0), (45, 20), (45, -20), (0, -45)])]
+    cand = Candidates(pts, nrm, cell_of(xy, np.array([-100.0, -60.0]), 60 / np.sqrt(2)), np.arange(c))
+    return cand, com, build_loads(1.19, com, screws)
+
+
+def case_search(c: int, budget: int, brute: bool) -> dict[str, Any]:
+    """The n = 3 search on c synthetic candidates; optionally the itertools brute force too."""
+    from vacfix.search import brute_force_best, search_best
+
+    cand, com, loads = _synthetic_candidates(c)
+    t = time.perf_counter()
+    res = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, budget=budget)
+    t_fast = time.perf_counter() - t
+    out: dict[str, Any] = {"candidates": c, "configurations": res.n_configurations, "search_s": t_fast,
+                           "thinned_to": res.thinned_to, "peak_mb": _peak_mb(), "config": res.config.tolist() if res.config is not None else None}
+    if brute:
+        t = time.perf_counter()
+        best, _ = brute_force_best(cand, 3, com, loads, 8.7, 5.7, 18.0)
+        out["brute_s"] = time.perf_counter() - t
+        out["brute_equal"] = bool(best is not None and res.config is not None and list(best) == list(res.config))
+    return out
+
+
+def case_big_mesh(subdivisions: int, grid: float, budget: int) -> dict[str, Any]:
+    """The example subdivided (x4 faces per step), Steps 1-4 at the given grid."""
+    import trimesh
+
+    from vacfix.config import Config
+    from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
+    from vacfix.mesh import load_mesh
+    from vacfix.plan import plan
+
+    mesh = trimesh.load(CASING_MESH)
+    for _ in range(subdivisions):
+        mesh = mesh.subdivide()
+    t = time.perf_counter()
+    part = load_mesh(mesh, mass_kg=CASING_MASS_KG)
+    result = plan(part, CASING_SCREWS, config=Config(grid_mm=grid, model="point"), search_budget=budget)
+    dt = time.perf_counter() - t
+    return {"faces": int(len(mesh.faces)), "grid": grid, "total_s": dt, "P0": result.record.counts()["P0"],
+            "P4": result.record.counts()["P4"], "peak_mb": _peak_mb()}
+
+
+def case_cli(no_report: bool) -> dict[str, Any]:
+    import tempfile
+
+    out = Path(tempfile.mkdtemp()) / "demo"
+    cmd = [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--quiet", "--model", "point"] + (["--no-report"] if no_report else [])
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    return {"wall_s": time.perf_counter() - t, "exit": proc.returncode}
+
+
+CASES = {
+    "pipeline": case_pipeline,
+    "rays": case_rays_baseline,
+    "normals": case_normals_baseline,
+    "search": case_search,
+    "big": case_big_mesh,
+    "cli": case_cli,
+}
+
+
+def run_case(name: str, repeats: int, **kw: Any) -> list[dict[str, Any]]:
+    out = []
+    for _ in range(repeats):
+        proc = subprocess.run(
+            [sys.executable, __file__, "--case", name, "--kwargs", json.dumps(kw)], capture_output=True, text=True, cwd=REPO,
+        )
+        if proc.returncode != 0:
+            raise RuntimeError(f"case {name} {kw} failed:\n{proc.stderr[-2000:]}")
+        out.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    return out
+
+
+def med(rows: list[dict[str, Any]], key: str) -> float:
+    return statistics.median(float(r[key]) for r in rows)
+
+
+def header() -> list[str]:
+    import numpy
+    import scipy
+    import trimesh
+
+    import vacfix
+
+    try:
+        import embreex  # noqa: F401
+
+        embree = "yes (embreex)"
+    except ImportError:
+        embree = "no"
+    cpu = platform.processor() or platform.machine()
+    return [
+        f"- machine: {platform.system()} {platform.machine()} ({cpu}), {__import__('os').cpu_count()} cores, Python {platform.python_version()}",
+        f"- vacfix {vacfix.__version__}, numpy {numpy.__version__}, scipy {scipy.__version__}, trimesh {trimesh.__version__}, Embree: {embree}",
+        f"- run at {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; medians of the repeats; peak = max RSS of the case's own process",
+    ]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--case")
+    parser.add_argument("--kwargs", default="{}")
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    if args.case:
+        print(json.dumps(CASES[args.case](**json.loads(args.kwargs))))
+        return 0
+
+    reps = 2 if args.quick else 3
+    from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
+
+    example = dict(mesh=str(CASING_MESH), units="mm", up="+Z", mass=CASING_MASS_KG, screws=str(CASING_SCREWS))
+    results: dict[str, Any] = {}
+    lines = ["# Benchmarks", "", "Produced by `python benchmarks/run.py` (the numbers below are from one run on this project's", "2-core machine; ratios are against baselines measured in the same run).", ""]
+    lines += header() + [""]
+
+    print("pipeline (example, paper settings) ...", flush=True)
+    point = run_case("pipeline", reps, **example, grid=2.0, model="point", budget=4_000_000)
+    area = run_case("pipeline", reps, **example, grid=2.0, model="area", budget=4_000_000)
+    results["pipeline_point"], results["pipeline_area"] = point, area
+    lines += ["## Bundled example at the paper's settings (2 mm grid, n <= 3, 9 screws)", "",
+              "| stage | point model [s] | area model [s] |", "|---|---:|---:|"]
+    keys = list(point[0]["stages"])
+    for k in keys + [k for k in area[0]["stages"] if k not in keys]:
+        pv = statistics.median(r["stages"].get(k, 0.0) for r in point)
+        av = statistics.median(r["stages"].get(k, 0.0) for r in area)
+        lines.append(f"| {k} | {pv:.3f} | {av:.3f} |")
+    lines.append(f"| **mesh loaded → plan selected** | **{med(point, 'plan_s'):.2f}** | **{med(area, 'plan_s'):.2f}** |")
+    lines.append(f"| mesh load | {med(point, 'load_s'):.2f} | {med(area, 'load_s'):.2f} |")
+    lines.append(f"| peak memory [MB] | {med(point, 'peak_mb'):.0f} | {med(area, 'peak_mb'):.0f} |")
+    c = point[0]
+    lines += ["", f"Points per stage: {', '.join(f'{k} {v:,}' for k, v in c['counts'].items())}. "
+              f"Configurations scored: {', '.join(f'{n}P {v:,}' for n, v in c['configurations'].items())} "
+              f"(3P candidates thinned to {c['thinned'].get('3') or c['thinned'].get(3)} by the default budget of 4,000,000). "
+              f"Ray grid: {c['rays']:,} rays, {c['hits']:,} hits in {c['ray_grid_s'] * 1000:.1f} ms "
+              f"({c['rays'] / c['ray_grid_s'] / 1e6:.2f} M rays/s). Area / point: {med(area, 'plan_s') / med(point, 'plan_s'):.1f}x.", ""]
+
+    print("CLI ...", flush=True)
+    cli = run_case("cli", reps, no_report=True)
+    cli_r = run_case("cli", 1, no_report=False)
+    results["cli"] = {"no_report": cli, "report": cli_r}
+    lines += ["## Whole CLI run (`vacfix demo --model point`, Python start-up included)", "",
+              f"- plan.json + Table I (`--no-report`): **{med(cli, 'wall_s'):.2f} s**",
+              f"- with figures, cell sheet and report.html: {med(cli_r, 'wall_s'):.2f} s", ""]
+
+    print("rays vs trimesh ...", flush=True)
+    ray_rows = []
+    cases = [("example", str(CASING_MESH), "mm", "+Z", 2.0), ("example 1 mm", str(CASING_MESH), "mm", "+Z", 1.0)]
+    for name, file, units, up in (("trackball", "trackball_bottom_shell.stl", "mm", "+Z"), ("minipc", "minipc_bottom_cover.stl", "mm", "+Z"),
+                                  ("power drill", "ycb_power_drill.obj", "m", "+Z")):
+        if (MESHES / file).exists():
+            cases.append((name, str(MESHES / file), units, up, 2.0))
+    lines += ["## Vertical rays: vacfix vs trimesh on the same rays (all hits)", "",
+              "| mesh | grid | rays | vacfix [s] | baseline [s] | baseline | speed-up | hits vacfix / baseline | rays with equal hit counts |",
+              "|---|---:|---:|---:|---:|---|---:|---|---:|"]
+    for name, file, units, up, grid in cases:
+        r = run_case("rays", reps, mesh=file, units=units, up=up, grid=grid)
+        ray_rows.append({"name": name, "runs": r})
+        lines.append(f"| {name} | {grid:g} | {r[0]['rays']:,} | {med(r, 'ours_s'):.3f} | {med(r, 'baseline_s'):.3f} | {r[0]['baseline']} | "
+                     f"{med(r, 'baseline_s') / med(r, 'ours_s'):.1f}x | {r[0]['ours_hits']:,} / {r[0]['baseline_hits']:,} | {r[0]['rays_with_equal_hit_count'] * 100:.2f}% |")
+    results["rays"] = ray_rows
+    lines += ["", "vacfix's times include building its index. Where hit counts differ, the baseline is the one that drops or",
+              "duplicates hits (Embree's multiple-hit mode is known to; the tests check vacfix's counts against independent ones).", ""]
+
+    print("normals ...", flush=True)
+    nr = run_case("normals", 1)
+    results["normals"] = nr
+    lines += ["## Normals", "", f"- batched k-NN covariance eigenvectors: {nr[0]['ours_s']:.2f} s for {nr[0]['points']:,} points",
+              f"- per-point `numpy.linalg.svd` loop (extrapolated from 1,500): {nr[0]['baseline_s_extrapolated']:.2f} s "
+              f"({nr[0]['baseline_s_extrapolated'] / nr[0]['ours_s']:.0f}x slower); median angle between the two: {nr[0]['median_angle_deg']:.2e} deg", ""]
+
+    print("search scaling ...", flush=True)
+    sizes = [250, 500, 1000, 2000] if args.quick else [250, 500, 1000, 2000, 4000]
+    lines += ["## n = 3 search: scaling with the number of candidates (synthetic bowl, 9 screws)", "",
+              "| candidates | configurations scored | thinned to | search [s] | configs/s | brute force [s] | equal to brute force | peak [MB] |",
+              "|---:|---:|---|---:|---:|---:|---|---:|"]
+    srows = []
+    for csize, brute in [(40, True), (80, True)] + [(s, False) for s in sizes]:
+        budget = 10**12 if csize <= 500 else 4_000_000
+        r = run_case("search", 1, c=csize, budget=budget, brute=brute)[0]
+        srows.append(r)
+        lines.append(f"| {csize:,} | {r['configurations']:,} | {r['thinned_to'] or 'all'} | {r['search_s']:.2f} | {r['configurations'] / r['search_s'] / 1e6:.2f} M | "
+                     f"{r.get('brute_s', float('nan')):.2f} | {r.get('brute_equal', '')} | {r['peak_mb']:.0f} |")
+    results["search"] = srows
+    lines += ["", "Up to 500 candidates the search is exhaustive (budget lifted); beyond, the default budget of 4,000,000",
+              "configurations thins the candidates to a coarser sub-grid, and the result is exact over that sub-grid only.", ""]
+
+    print("grid and mesh scaling ...", flush=True)
+    lines += ["## Scaling: grid and mesh size", "", "| case | faces | grid [mm] | P0 | P4 | total [s] | peak [MB] |", "|---|---:|---:|---:|---:|---:|---:|"]
+    grows = []
+    for grid in ([2.0, 1.0] if args.quick else [2.0, 1.0, 0.5]):
+        r = run_case("big", 1, subdivisions=0, grid=grid, budget=4_000_000)[0]
+        grows.append(r)
+        lines.append(f"| example | {r['faces']:,} | {grid:g} | {r['P0']:,} | {r['P4']:,} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
+    for sub in ([1] if args.quick else [1, 2, 3]):
+        r = run_case("big", 1, subdivisions=sub, grid=1.0, budget=4_000_000)[0]
+        grows.append(r)
+        lines.append(f"| example subdivided x{4 ** sub} | {r['faces']:,} | 1 | {r['P0']:,} | {r['P4']:,} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
+    results["scaling"] = grows
+    lines.append("")
+    (REPO / "docs" / "benchmarks.md").write_text("\n".join(lines))
+    (REPO / "benchmarks" / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
