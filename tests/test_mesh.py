@@ -88,7 +88,7 @@ def test_degenerate_faces_dropped_with_count(tmp_path):
     [
         (b"", "is empty"),
         (b"solid x\n facet normal 0 0 1\n outer loop\n vertex 1 2\n garbage\nendsolid\n", "could not be read|no faces|holds no"),
-        (b"\x89PNG\r\n\x1a\n" + bytes(200), "could not be read|no faces|holds no"),
+        (b"\x89PNG\r\n\x1a\n" + bytes(200), "is a PNG image, not a mesh"),
     ],
 )
 def test_bad_files(tmp_path, content, match):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
 import tempfile
 import time
@@ -153,11 +154,12 @@ def cmd_candidates(args: argparse.Namespace, mesh_path: str | Path | None = None
     from vacfix.candidates import find_candidates
     from vacfix.cups import load_cup
     from vacfix.io import candidates_dict, write_json, write_stage_ply
-    from vacfix.outdir import atomic_output_dir
+    from vacfix.outdir import atomic_output_dir, preflight
 
     con = Console(args.quiet)
     cfg = config_from_args(args)
     cup = load_cup(args.cup)
+    preflight(args.out, args.force)
     mesh_path = mesh_path if mesh_path is not None else args.mesh
     con.progress(f"loading {mesh_path}")
     part, _ = load_part_from_args(args, mesh_path, default_mass)
@@ -288,17 +290,20 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
 
 
 def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
-    from vacfix.outdir import atomic_output_dir
+    from vacfix.outdir import atomic_output_dir, preflight
     from vacfix.plan import plan as make_plan
     from vacfix.planio import write_plan_folder
 
     con = Console(args.quiet)
     cfg = plan_config_from_args(args)
+    preflight(args.out, args.force)
     mesh_path = mesh_path if mesh_path is not None else args.mesh
     if not args.screws:
         raise ConfigError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
     part, screw_file = load_part_from_args(args, mesh_path, default_mass)
     assert screw_file is not None
+    for w in part.warnings:
+        con.warn(w)
     result = make_plan(part, screw_file.screws, config=cfg, cup=args.cup, search_budget=args.search_budget, progress=con.progress)
     with atomic_output_dir(args.out, args.force) as tmp:
         con.progress("writing plan.json and Table I")
@@ -308,13 +313,14 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
 
             con.progress("drawing the figures, the cell sheet and report.html")
             write_report_files(data, tmp, np.asarray(result.part.mesh.vertices), np.asarray(result.part.mesh.faces))
-    for w in result.warnings:
+    for w in result.warnings[len(part.warnings):]:
         con.warn(w)
     con.out(summary(result, args.out, args.no_report))
     return 0 if result.holds_all else 1
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    import json
     import shutil
 
     from vacfix.outdir import atomic_output_dir
@@ -327,6 +333,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     plan_file = plan_path / "plan.json" if plan_path.is_dir() else plan_path
     vertices, faces = load_plan_mesh(data, args.mesh)
     out = Path(args.out) if args.out else plan_file.parent
+    from vacfix.outdir import preflight
+
+    preflight(out, args.force)
     with atomic_output_dir(out, args.force) as tmp:
         if out.resolve() == plan_file.parent.resolve():
             for f in plan_file.parent.iterdir():  # keep the plan's own files
@@ -335,9 +344,152 @@ def cmd_report(args: argparse.Namespace) -> int:
         else:
             shutil.copy2(plan_file, tmp / "plan.json")
         con.progress("drawing the figures, the cell sheet and report.html")
-        paths = write_report_files(data, tmp, vertices, faces)
+        sim_file = plan_file.parent / "sim.json"
+        sim = json.loads(sim_file.read_text()) if sim_file.exists() else None
+        paths = write_report_files(data, tmp, vertices, faces, sim)
     con.out(f"wrote {len(paths)} files into {out} (report.html, figures, cell sheet)")
     return 0
+
+
+def _plan_and_mesh(args: argparse.Namespace) -> tuple[dict[str, Any], Path, Any]:
+    from vacfix.planio import load_plan
+    from vacfix.report import load_plan_mesh
+
+    plan_path = Path(args.plan)
+    data = load_plan(plan_path)
+    plan_file = plan_path / "plan.json" if plan_path.is_dir() else plan_path
+    return data, plan_file, load_plan_mesh(data, args.mesh)
+
+
+def cmd_export_mjcf(args: argparse.Namespace) -> int:
+    import trimesh
+
+    from vacfix.sim import SimParams, require_mujoco, scene_from_plan, scene_xml
+
+    data, plan_file, (vertices, faces) = _plan_and_mesh(args)
+    out = Path(args.out) if args.out else plan_file.parent / "scene.xml"
+    if out.exists() and not args.force:
+        raise ConfigError(f"'{out}' exists: pass --force to overwrite it, or choose another --out")
+    mesh_name = out.with_suffix(".part.stl").name
+    scene = scene_from_plan(data, args.n, (vertices, faces), mesh_file=mesh_name)
+    xml = scene_xml(scene, SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5))))
+    tmp_xml, tmp_mesh = out.with_name(out.name + ".tmp"), out.with_name(mesh_name + ".tmp")
+    mesh = trimesh.Trimesh(np.asarray(vertices) * 1e-3, faces, process=False)
+    mesh.export(tmp_mesh, file_type="stl")
+    tmp_xml.write_text(xml, encoding="utf-8")
+    mujoco = None
+    try:
+        mujoco = require_mujoco()
+    except ConfigError:
+        pass
+    if mujoco is not None:
+        try:
+            import os
+
+            os.replace(tmp_mesh, out.with_name(mesh_name))
+            mujoco.MjModel.from_xml_path(str(tmp_xml))
+        except Exception as exc:
+            tmp_xml.unlink(missing_ok=True)
+            raise ConfigError(f"the exported scene does not load in MuJoCo: {exc}") from None
+    else:
+        tmp_mesh.replace(out.with_name(mesh_name))
+    tmp_xml.replace(out)
+    Console(args.quiet).out(f"wrote {out} and {mesh_name}" + ("" if mujoco else " (MuJoCo is not installed: pip install 'vacfix[sim]' to run it)")
+                            + f"; view it with: python -m mujoco.viewer --mjcf={out}")
+    return 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+    import shutil
+
+    from vacfix.outdir import atomic_output_dir, preflight
+    from vacfix.sim import SimParams, experiments, require_mujoco, simulate_plan
+
+    require_mujoco()
+    con = Console(args.quiet)
+    data, plan_file, mesh = _plan_and_mesh(args)
+    out = Path(args.out) if args.out else plan_file.parent
+    preflight(out, args.force)
+    params = SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5)), tol_mm=args.tol_mm, tol_deg=args.tol_deg)
+    con.progress("simulating every screw of every configuration in MuJoCo")
+    import time as _time
+
+    t0 = _time.perf_counter()
+    result = simulate_plan(data, params, [args.screw] if args.screw else None, mesh)
+    result["run_time_s"] = round(_time.perf_counter() - t0, 2)
+    result["note"] = "simulated in MuJoCo (a physics engine), not hardware measurements"
+    exp = None
+    if args.experiments:
+        con.progress(f"repeatability: {args.cycles} press-and-turn cycles per screw at 18 and 25 N, balloons vs a two-jaw clamp")
+        t1 = _time.perf_counter()
+        exp = experiments(data, mesh, cycles=args.cycles, sigma_mm=args.sigma, torque_nmm=args.torque, clamp_force=args.clamp_force, seed=args.seed, params=params)
+        exp["run_time_s"] = round(_time.perf_counter() - t1, 2)
+    with atomic_output_dir(out, args.force) as tmp:
+        if out.resolve() == plan_file.parent.resolve():
+            for f in plan_file.parent.iterdir():
+                if f.is_file() and f.name != ".vacfix-output":
+                    shutil.copy2(f, tmp / f.name)
+        else:
+            shutil.copy2(plan_file, tmp / "plan.json")
+        (tmp / "sim.json").write_text(json.dumps({"simulation": result, "experiments": exp}, indent=1) + "\n", encoding="utf-8")
+        (tmp / "sim.md").write_text(sim_markdown(result, exp), encoding="utf-8")
+        if args.video:
+            from vacfix.sim import Simulator, render_frames, scene_from_plan
+
+            s = next((x for x in data["inputs"]["screws"] if x["id"] == args.screw), data["inputs"]["screws"][0])
+            import tempfile as _tf
+
+            import trimesh
+
+            stl = Path(_tf.mkdtemp()) / "part.stl"
+            trimesh.Trimesh(np.asarray(mesh[0]) * 1e-3, mesh[1], process=False).export(stl)
+            try:
+                frames = render_frames(Simulator(scene_from_plan(data, None, mesh, mesh_file=str(stl)), params), np.array(s["position"], float),
+                                       np.array(s["axis"], float), float(data["inputs"]["config"]["press_n"]), tmp / f"frames_screw{s['id']}")
+                con.progress(f"rendered {len(frames)} frames of screw {s['id']}")
+            except ConfigError as exc:
+                con.warn(f"skipped the video: {exc}")
+        if (plan_file.parent / "report.html").exists():
+            from vacfix.report import write_report_files
+
+            con.progress("adding the MuJoCo check to report.html")
+            write_report_files(data, tmp, mesh[0], mesh[1], {"simulation": result, "experiments": exp})
+    con.out(sim_markdown(result, exp))
+    con.out(f"wrote {out / 'sim.json'} and sim.md")
+    return 0
+
+
+def sim_markdown(result: dict[str, Any], exp: dict[str, Any] | None) -> str:
+    """The MuJoCo verdicts (and experiments) as Markdown tables."""
+    lines: list[str] = []
+    if any(result.get("configurations", {}).values()):
+        lines = ["MuJoCo check (simulation, not hardware): per configuration and screw", "",
+                 "| n | screw | MuJoCo | moved mm | tilt deg | MuJoCo threshold N | point | point threshold N | area LP | LP capacity N |",
+                 "|---|---|---|---:|---:|---:|---|---:|---|---:|"]
+
+    def thr(v: Any) -> str:
+        return "never" if v is None else f"{float(v):.1f}"
+
+    for n, rows in result["configurations"].items():
+        for r in rows:
+            lines.append(f"| {n} | {r['id']} | {'holds' if r['mujoco_holds'] else 'fails'} | {r['max_displacement_mm']:.3g} | {r['max_tilt_deg']:.3g} | "
+                         f"{thr(r['mujoco_threshold_n'])} | {'holds' if r['point_holds'] else 'fails'} | {thr(r['point_threshold_n'])} | "
+                         f"{'holds' if r['area_holds'] else 'fails'} | {thr(r['area_capacity_n'])} |")
+    a = result.get("agreement", {"pairs": 0})
+    if a["pairs"]:
+        lines += ["", f"Agreement with MuJoCo: point model {a['point']}/{a['pairs']} ({100 * a['point'] / a['pairs']:.0f}%), "
+                      f"area model {a['area']}/{a['pairs']} ({100 * a['area'] / a['pairs']:.0f}%). Run time {result.get('run_time_s', 0)} s."]
+    if exp:
+        presses = exp["presses_n"]
+        head = " | ".join(f"balloons {p:g} N | clamp {p:g} N" for p in presses)
+        lines += ["", f"Simulated repeatability ({exp['cycles']} press-and-turn cycles, torque {exp['torque_nmm']:g} N·mm, tool jitter "
+                      f"sigma {exp['sigma_mm']:g} mm, clamp {exp['clamp_force_n']:g} N; {exp['note']}; run time {exp.get('run_time_s', 0)} s)", "",
+                  f"| screw | {head} |", "|---|" + "---:|" * (2 * len(presses))]
+        for r in exp["rows"]:
+            vals = " | ".join(f"{100 * r[f'balloons_{p:g}N']:.0f}% | {100 * r[f'clamp_{p:g}N']:.0f}%" for p in presses)
+            lines.append(f"| {r['id']} | {vals} |")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -376,6 +528,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show full tracebacks")
     p.set_defaults(func=cmd_report)
 
+    p = sub.add_parser("export-mjcf", help="write a MuJoCo scene (MJCF) of a plan's fixture")
+    p.add_argument("plan", help="plan.json, or the folder that holds it")
+    p.add_argument("--n", type=int, help="which configuration (number of modules) [the plan's]")
+    p.add_argument("--mesh", metavar="FILE", help="the mesh, if it has moved since the plan was made")
+    p.add_argument("--out", metavar="FILE", help="MJCF file [scene.xml beside plan.json]")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--debug", action="store_true")
+    p.set_defaults(func=cmd_export_mjcf)
+
+    p = sub.add_parser("simulate", help="check a plan in MuJoCo: per-screw verdicts, thresholds, agreement (needs vacfix[sim])")
+    p.add_argument("plan", help="plan.json, or the folder that holds it")
+    p.add_argument("--screw", metavar="ID", help="only this screw")
+    p.add_argument("--mesh", metavar="FILE", help="the mesh, if it has moved since the plan was made")
+    p.add_argument("--tol-mm", type=float, default=1.0, help="displacement tolerance [1 mm]")
+    p.add_argument("--tol-deg", type=float, default=1.0, help="tilt tolerance [1 deg]")
+    p.add_argument("--experiments", action="store_true", help="also simulate the paper's repeatability study and the rigid-clamp comparison")
+    p.add_argument("--video", action="store_true", help="render frames of one screw's ramp (--screw, default the first) where OpenGL is available")
+    p.add_argument("--cycles", type=int, default=10, help="press-and-turn cycles per screw [10]")
+    p.add_argument("--sigma", type=float, default=1.0, metavar="MM", help="tool misalignment sigma [1 mm]")
+    p.add_argument("--torque", type=float, default=300.0, metavar="NMM", help="tool torque while loosening/tightening [300 N·mm]")
+    p.add_argument("--clamp-force", type=float, default=50.0, metavar="N", help="clamping force of the rigid two-jaw clamp [50 N]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the misalignment [0]")
+    p.add_argument("--out", metavar="DIR", help="output folder [the plan's folder]")
+    p.add_argument("--force", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--debug", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
     p = sub.add_parser("demo", help="plan the bundled example casing (writes vacfix-demo/)")
     add_part_options(p)
     add_pipeline_options(p)
@@ -409,8 +590,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING if not getattr(args, "debug", False) else logging.INFO, format="%(message)s")
     logging.getLogger("trimesh").setLevel(logging.ERROR)
     func: Callable[[argparse.Namespace], int] = args.func
+    from vacfix.outdir import Terminated, raise_on_sigterm, terminated_in
+
+    try:
+        old_term = signal.signal(signal.SIGTERM, raise_on_sigterm)
+    except ValueError:  # not in the main thread (e.g. called from a worker)
+        old_term = None
     try:
         return func(args)
+    except Terminated:
+        print("vacfix: terminated; nothing was written", file=sys.stderr)
+        return 143
     except VacfixError as exc:
         if getattr(args, "debug", False):
             raise
@@ -421,7 +611,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:  # output piped into e.g. `head`
         return 0
-    except Exception:
+    except Exception as exc:
+        if terminated_in(exc):
+            print("vacfix: terminated; nothing was written", file=sys.stderr)
+            return 143
+        if terminated_in(exc, KeyboardInterrupt):
+            print("vacfix: interrupted; nothing was written", file=sys.stderr)
+            return 130
         if getattr(args, "debug", False):
             raise
         with tempfile.NamedTemporaryFile("w", prefix="vacfix-traceback-", suffix=".txt", delete=False) as fh:
@@ -432,6 +628,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 3
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
 
 
 if __name__ == "__main__":

@@ -119,6 +119,16 @@ def read_mesh_file(path: str | Path) -> tuple[trimesh.Trimesh, str]:
     if not data.strip():
         raise MeshError(f"mesh file '{p}' is empty: export the part again from CAD")
     ext = p.suffix.lower().lstrip(".")
+    for magic, kind in ((b"\x89PNG", "a PNG image"), (b"\xff\xd8\xff", "a JPEG image"), (b"%PDF", "a PDF document"), (b"PK\x03\x04", "a ZIP archive")):
+        if data.startswith(magic):
+            raise MeshError(f"'{p}' is {kind}, not a mesh: give the part's STL/OBJ/PLY/OFF/GLB file")
+    if ext == "stl" and not data.lstrip()[:5].lower() == b"solid" and len(data) >= 84:
+        n_tri = int.from_bytes(data[80:84], "little")
+        if len(data) < 84 + 50 * n_tri:
+            raise MeshError(
+                f"binary STL '{p}' is truncated: its header announces {n_tri:,} triangles ({84 + 50 * n_tri:,} bytes) "
+                f"but the file has {len(data):,} bytes; export or copy it again"
+            )
     if ext not in trimesh.available_formats():
         raise MeshError(
             f"mesh file '{p}' has an unknown extension '.{ext}': use STL, OBJ, PLY, OFF or GLB"
@@ -128,7 +138,7 @@ def read_mesh_file(path: str | Path) -> tuple[trimesh.Trimesh, str]:
             _warnings.simplefilter("ignore")
             loaded = trimesh.load(p, file_type=ext, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds on corrupt files
-        reason = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+        reason = str(exc).splitlines()[0][:160] if str(exc) and not isinstance(exc, ImportError) else "unreadable content"
         raise MeshError(
             f"mesh file '{p}' could not be read as {ext.upper()} ({reason}): "
             "check that it is a valid, complete mesh file"

@@ -25,8 +25,25 @@ MARKER = ".vacfix-output"
 """File that marks a folder as written by vacfix (safe to replace)."""
 
 
-class _Terminated(BaseException):
+class Terminated(BaseException):
     """Raised inside the run when SIGTERM arrives, so cleanup runs."""
+
+
+def raise_on_sigterm(signum: int, frame: FrameType | None) -> None:
+    """A SIGTERM handler that unwinds the run like Ctrl-C does."""
+    raise Terminated()
+
+
+def terminated_in(exc: BaseException | None, kind: type[BaseException] | None = None) -> bool:
+    """Whether Terminated (or ``kind``) is this exception or in its chain (an import may wrap it)."""
+    seen = 0
+    kind = kind or Terminated
+    while exc is not None and seen < 20:
+        if isinstance(exc, kind):
+            return True
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
 
 
 def _check_target(target: Path, force: bool) -> None:
@@ -37,6 +54,21 @@ def _check_target(target: Path, force: bool) -> None:
             f"output folder '{target}' exists and was not written by vacfix: "
             "choose another --out, or pass --force to replace it whole"
         )
+
+
+def preflight(target: str | Path, force: bool = False) -> None:
+    """Fail early (before any work) if the output folder cannot be written.
+
+    Raises:
+        OutputError: the target holds someone else's files, or a parent is not a folder.
+    """
+    target = Path(target).absolute()
+    _check_target(target, force)
+    parent = target.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise OutputError(f"cannot create the output folder in '{target.parent}': '{parent}' is not a writable folder; choose a writable --out")
 
 
 @contextmanager
@@ -55,21 +87,16 @@ def atomic_output_dir(target: str | Path, force: bool = False) -> Iterator[Path]
     except OSError as exc:
         raise OutputError(f"cannot create the output folder in '{parent}': {exc.strerror}: choose a writable --out") from None
 
-    def on_term(signum: int, frame: FrameType | None) -> None:
-        raise _Terminated()
-
     old_term = None
-    try:
-        old_term = signal.signal(signal.SIGTERM, on_term)
-    except ValueError:  # not in the main thread
-        old_term = None
+    if signal.getsignal(signal.SIGTERM) is not raise_on_sigterm:
+        try:
+            old_term = signal.signal(signal.SIGTERM, raise_on_sigterm)
+        except ValueError:  # not in the main thread
+            old_term = None
     try:
         (tmp / MARKER).write_text("written by vacfix; this folder is replaced whole on the next run\n")
         yield tmp
         _replace(tmp, target)
-    except _Terminated:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise SystemExit(143) from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
