@@ -39,8 +39,9 @@ def load_plan_mesh(data: dict[str, Any], mesh_path: str | Path | None = None) ->
     return np.asarray(mesh.vertices), np.asarray(mesh.faces)
 
 
-def write_report_files(data: dict[str, Any], folder: Path, vertices: np.ndarray | None, faces: np.ndarray | None) -> list[Path]:
-    """Figures (PNG + PDF), cell sheet (PDF, PNG, CSV) and report.html into folder."""
+def write_report_files(data: dict[str, Any], folder: Path, vertices: np.ndarray | None, faces: np.ndarray | None,
+                       sim: dict[str, Any] | None = None) -> list[Path]:
+    """Figures (PNG + PDF), cell sheet (PDF, PNG, CSV) and report.html (with the MuJoCo check, if given) into folder."""
     from vacfix.report.cellsheet import write_cell_sheet
     from vacfix.report.figures import write_figures
     from vacfix.report.html import write_report
@@ -48,7 +49,7 @@ def write_report_files(data: dict[str, Any], folder: Path, vertices: np.ndarray 
     view = PlanView.from_dict(data)
     paths = write_figures(view, folder, vertices)
     paths += write_cell_sheet(view, folder, vertices)
-    paths.append(write_report(view, folder, paths, vertices, faces))
+    paths.append(write_report(view, folder, paths, vertices, faces, sim))
     return paths
 
 

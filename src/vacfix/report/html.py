@@ -133,7 +133,29 @@ img{max-width:100%;border:1px solid #eee;margin:6px 0}.note{color:#555;font-size
 """
 
 
-def write_report(view: PlanView, folder: Path, figure_paths: list[Path], vertices: NDArray[np.float64] | None, faces: NDArray[np.int64] | None) -> Path:
+def _sim_section(sim: dict[str, Any]) -> str:
+    result = sim.get("simulation") or {}
+    rows = []
+    for n, rs in result.get("configurations", {}).items():
+        for r in rs:
+            rows.append([f"{n}P", r["id"], "holds" if r["mujoco_holds"] else "FAILS", f"{r['max_displacement_mm']:.3g}", f"{r['max_tilt_deg']:.3g}",
+                         _thr(r["mujoco_threshold_n"]), "holds" if r["point_holds"] else "fails", "holds" if r["area_holds"] else "fails"])
+    a = result.get("agreement", {"pairs": 0})
+    out = "<h2>MuJoCo check (simulation, not hardware)</h2>" + _table(
+        ["config", "screw", "MuJoCo", "moved mm", "tilt deg", "MuJoCo threshold N", "point", "area"], rows)
+    if a.get("pairs"):
+        out += f"<p class='note'>Agreement with MuJoCo: point model {a['point']}/{a['pairs']}, area model {a['area']}/{a['pairs']}.</p>"
+    exp = sim.get("experiments")
+    if exp:
+        presses = exp["presses_n"]
+        head = ["screw"] + [f"{k} {p:g} N" for p in presses for k in ("balloons", "clamp")]
+        rows = [[r["id"]] + [f"{100 * r[f'{k}_{p:g}N']:.0f}%" for p in presses for k in ("balloons", "clamp")] for r in exp["rows"]]
+        out += f"<h3>Simulated repeatability ({exp['cycles']} cycles; {html.escape(exp['note'])})</h3>" + _table(head, rows)
+    return out
+
+
+def write_report(view: PlanView, folder: Path, figure_paths: list[Path], vertices: NDArray[np.float64] | None, faces: NDArray[np.int64] | None,
+                 sim: dict[str, Any] | None = None) -> Path:
     """Write report.html into folder."""
     import plotly.io as pio
 
@@ -193,6 +215,8 @@ def write_report(view: PlanView, folder: Path, figure_paths: list[Path], vertice
     for stem, cap in captions.items():
         if stem in names:
             parts.append(f"<figure>{_img(names[stem])}<figcaption class='note'>{html.escape(cap)}</figcaption></figure>")
+    if sim:
+        parts.append(_sim_section(sim))
     counts = data["stages"]["table"]
     parts.append("<h2>Stage counts</h2>" + _table(["set", "points", "removed", "stage"],
                                                    [[r["set"], f"{r['count']:,}", f"{r['removed']:,}" if r["removed"] else "", r["by"]] for r in counts]))
