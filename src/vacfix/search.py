@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.configurations import compatible_pairs, count_configurations, hull_margin, iter_configurations
-from vacfix.statics import Loads, affine_forces, build_equilibrium, overload_threshold
+from vacfix.statics import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
 
 
 @dataclass(frozen=True)
@@ -96,31 +96,8 @@ class GramScorer:
         m, n = rows.shape
         g = self.gram[rows[:, :, None], rows[:, None, :]]  # (m, n, n)
         rhs = self.rhs[rows]  # (m, n, 2S)
-        scale = np.einsum("mii->m", g) / n
-        if n == 2:
-            det = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
-            inv = np.empty_like(g)
-            inv[:, 0, 0], inv[:, 1, 1] = g[:, 1, 1], g[:, 0, 0]
-            inv[:, 0, 1] = inv[:, 1, 0] = -g[:, 0, 1]
-            good = det > 1e-9 * scale**2
-        elif n == 3:
-            inv = np.empty_like(g)
-            inv[:, 0, 0] = g[:, 1, 1] * g[:, 2, 2] - g[:, 1, 2] ** 2
-            inv[:, 0, 1] = inv[:, 1, 0] = g[:, 0, 2] * g[:, 1, 2] - g[:, 0, 1] * g[:, 2, 2]
-            inv[:, 0, 2] = inv[:, 2, 0] = g[:, 0, 1] * g[:, 1, 2] - g[:, 0, 2] * g[:, 1, 1]
-            inv[:, 1, 1] = g[:, 0, 0] * g[:, 2, 2] - g[:, 0, 2] ** 2
-            inv[:, 1, 2] = inv[:, 2, 1] = g[:, 0, 1] * g[:, 0, 2] - g[:, 0, 0] * g[:, 1, 2]
-            inv[:, 2, 2] = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
-            det = g[:, 0, 0] * inv[:, 0, 0] + g[:, 0, 1] * inv[:, 1, 0] + g[:, 0, 2] * inv[:, 2, 0]
-            good = det > 1e-9 * scale**3
-        else:
-            inv = np.zeros_like(g)
-            det = np.linalg.det(g)
-            good = det > 1e-9 * scale**n
-            if np.any(good):
-                inv[good] = np.linalg.inv(g[good]) * det[good, None, None]
-        det_safe = np.where(good, det, 1.0)
-        x = np.matmul(inv, rhs) / det_safe[:, None, None]  # (m, n, 2S)
+        inv, good = invert_gram(g)
+        x = np.matmul(inv, rhs)  # (m, n, 2S)
         x = x.transpose(0, 2, 1)  # (m, 2S, n)
         s = self.n_screws
         alpha, beta = x[:, :s], x[:, s:]

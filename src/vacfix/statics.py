@@ -63,6 +63,41 @@ def build_equilibrium(points: NDArray[np.float64], normals: NDArray[np.float64],
     return np.concatenate([normals, moment], axis=2).transpose(0, 2, 1)  # (M, 6, n)
 
 
+def invert_gram(g: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Batched inverses of small symmetric Gram matrices (M, n, n), n <= 4.
+
+    Closed-form adjugates for n = 2 and 3 (numpy's batched inverse for 4).
+
+    Returns:
+        inv: (M, n, n) the inverses (garbage where not good);
+        good: (M,) well-conditioned rows (determinant above 1e-9 of scale^n).
+    """
+    m, n, _ = g.shape
+    scale = np.einsum("mii->m", g) / n
+    inv = np.empty_like(g)
+    if n == 2:
+        det = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
+        inv[:, 0, 0], inv[:, 1, 1] = g[:, 1, 1], g[:, 0, 0]
+        inv[:, 0, 1] = inv[:, 1, 0] = -g[:, 0, 1]
+    elif n == 3:
+        inv[:, 0, 0] = g[:, 1, 1] * g[:, 2, 2] - g[:, 1, 2] ** 2
+        inv[:, 0, 1] = inv[:, 1, 0] = g[:, 0, 2] * g[:, 1, 2] - g[:, 0, 1] * g[:, 2, 2]
+        inv[:, 0, 2] = inv[:, 2, 0] = g[:, 0, 1] * g[:, 1, 2] - g[:, 0, 2] * g[:, 1, 1]
+        inv[:, 1, 1] = g[:, 0, 0] * g[:, 2, 2] - g[:, 0, 2] ** 2
+        inv[:, 1, 2] = inv[:, 2, 1] = g[:, 0, 1] * g[:, 0, 2] - g[:, 0, 0] * g[:, 1, 2]
+        inv[:, 2, 2] = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
+        det = g[:, 0, 0] * inv[:, 0, 0] + g[:, 0, 1] * inv[:, 1, 0] + g[:, 0, 2] * inv[:, 2, 0]
+    else:
+        det = np.linalg.det(g)
+        inv[:] = 0.0
+    good = det > 1e-9 * scale**n
+    if n in (2, 3):
+        inv[good] /= det[good, None, None]
+    elif np.any(good):
+        inv[good] = np.linalg.inv(g[good])
+    return inv, good
+
+
 def pseudo_inverse(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """(M, n, 6) minimum-norm least-squares inverses of A (M, 6, n).
 
@@ -72,36 +107,8 @@ def pseudo_inverse(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """
     m, _, n = a.shape
     at = a.transpose(0, 2, 1)  # (M, n, 6)
-    g = at @ a  # (M, n, n)
+    inv, good = invert_gram(at @ a)
     out = np.empty((m, n, 6))
-    scale = np.einsum("mii->m", g) / n
-    if n == 2:
-        det = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
-        inv = np.empty_like(g)
-        inv[:, 0, 0], inv[:, 1, 1] = g[:, 1, 1], g[:, 0, 0]
-        inv[:, 0, 1] = inv[:, 1, 0] = -g[:, 0, 1]
-        good = det > 1e-9 * scale**2
-        inv[good] /= det[good, None, None]
-    elif n == 3:
-        c00 = g[:, 1, 1] * g[:, 2, 2] - g[:, 1, 2] * g[:, 2, 1]
-        c01 = g[:, 1, 2] * g[:, 2, 0] - g[:, 1, 0] * g[:, 2, 2]
-        c02 = g[:, 1, 0] * g[:, 2, 1] - g[:, 1, 1] * g[:, 2, 0]
-        det = g[:, 0, 0] * c00 + g[:, 0, 1] * c01 + g[:, 0, 2] * c02
-        inv = np.empty_like(g)
-        inv[:, 0, 0] = c00
-        inv[:, 1, 0] = c01
-        inv[:, 2, 0] = c02
-        inv[:, 0, 1] = g[:, 0, 2] * g[:, 2, 1] - g[:, 0, 1] * g[:, 2, 2]
-        inv[:, 1, 1] = g[:, 0, 0] * g[:, 2, 2] - g[:, 0, 2] * g[:, 2, 0]
-        inv[:, 2, 1] = g[:, 0, 1] * g[:, 2, 0] - g[:, 0, 0] * g[:, 2, 1]
-        inv[:, 0, 2] = g[:, 0, 1] * g[:, 1, 2] - g[:, 0, 2] * g[:, 1, 1]
-        inv[:, 1, 2] = g[:, 0, 2] * g[:, 1, 0] - g[:, 0, 0] * g[:, 1, 2]
-        inv[:, 2, 2] = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] * g[:, 1, 0]
-        good = det > 1e-9 * scale**3
-        inv[good] /= det[good, None, None]
-    else:
-        good = np.zeros(m, dtype=bool)
-        inv = g
     out[good] = inv[good] @ at[good]
     bad = ~good
     if np.any(bad):
