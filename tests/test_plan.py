@@ -150,7 +150,7 @@ def test_plan_on_shared_meshes(case, tmp_path, capsys):
     out = tmp_path / "out"
     args = [str(SHARED_MESHES / case["file"]), "--units", case["units"], "--up", case["up"], "--mass", str(case["mass_kg"]),
             "--screws", str(SHARED_MESHES / case["screws"])]
-    code = main(["plan", *args, "--out", str(out), "--quiet", *BUDGET])
+    code = main(["plan", *args, "--out", str(out), "--quiet", "--no-report", "--model", "point", *BUDGET])
     assert code in (0, 1)
     data = load_plan(out)
     assert data["plan"]["n"] in (2, 3)
