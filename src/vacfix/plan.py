@@ -299,7 +299,8 @@ def plan(
         part = mesh
     else:
         say(f"loading {mesh if not isinstance(mesh, trimesh.Trimesh) else 'mesh'}")
-        part = load_mesh(mesh, units=units, up=up, transform=transform, mass_kg=mass_kg, com=com, density_g_cm3=density_g_cm3)
+        com_arr = None if com is None else np.asarray(com, dtype=np.float64)
+        part = load_mesh(mesh, units=units, up=up, transform=transform, mass_kg=mass_kg, com=com_arr, density_g_cm3=density_g_cm3)
     warnings = list(part.warnings)
     lo, hi = part.bounds
     span = np.maximum(hi - lo, 1e-9)
@@ -387,7 +388,7 @@ def plan(
             continue
         row, verdicts_area, margin = picked[n]
         pts, nrm = cand.points[row], cand.normals[row]
-        st, verdicts = evaluate_configuration(pts, nrm, part, screw_list, cup_model, cfg)
+        st, point_verdicts = evaluate_configuration(pts, nrm, part, screw_list, cup_model, cfg)
         if verdicts_area is None:
             verdicts_area = evaluate_area(pts, nrm, part.com, loads, params, cfg.press_n)
         rec_idx = cand.record_index[row]
@@ -398,7 +399,7 @@ def plan(
             normals=nrm,
             margin=margin,
             modules=_placement(pts, nrm, rec_idx, cup_model, table_z),
-            verdicts=verdicts,
+            verdicts=point_verdicts,
             alpha=st.alpha[0],
             beta=st.beta[0],
             search=res,

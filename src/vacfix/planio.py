@@ -254,7 +254,7 @@ def load_plan(path: str | Path) -> dict[str, Any]:
 
 def table1_rows(plan: Plan) -> tuple[list[str], list[list[float | None]], list[int]]:
     """Screw ids, force rows [2P balloons..., 3P balloons...], and the n of each block."""
-    blocks = [n for n in (2, 3) if n in plan.by_n]
+    blocks: list[int] = [n for n in (2, 3) if n in plan.by_n]
     ids = [s.id for s in plan.screws]
     rows: list[list[float | None]] = [[] for _ in ids]
     for n in blocks:

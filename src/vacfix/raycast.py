@@ -154,7 +154,7 @@ class VerticalRayCaster:
             hit: (H,) indices k of the hitting pairs; z: (H,) hit heights.
         """
         k = np.arange(f.shape[0])
-        e_all = []
+        e_all: list[NDArray[np.float64]] = []
         for col in range(3):
             fk = f[k]
             # Canonical-order edge function: bit-identical (up to sign) for both

@@ -447,7 +447,7 @@ def experiments(data: dict[str, Any], mesh: tuple[NDArray[np.float64], NDArray[n
     base = scene_from_plan(data, None, mesh)
     balloons = Simulator(base, p)
     clamp = Simulator(clamp_scene(base, np.array(data["inputs"]["mesh"]["bounds_mm"], float), clamp_force), p)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for s in data["inputs"]["screws"]:
         row: dict[str, Any] = {"id": s["id"]}
         for press in presses:
@@ -491,7 +491,7 @@ def render_frames(sim: Simulator, screw_mm: NDArray[np.float64], axis: NDArray[n
     a_local = rot0.T @ (axis / np.linalg.norm(axis))
     total = int((p.ramp_s + p.hold_s) / p.timestep)
     every = max(1, total // n_frames)
-    paths = []
+    paths: list[Path] = []
     for k in range(total):
         f = press * min(1.0, (k + 1) * p.timestep / p.ramp_s)
         com, rot = sim._pose()

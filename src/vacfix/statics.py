@@ -184,4 +184,5 @@ def solve_point_statics(
 
 def solve_lstsq_reference(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     """numpy.linalg.lstsq, one system at a time (the test oracle)."""
-    return np.linalg.lstsq(a, b, rcond=None)[0]
+    out: NDArray[np.float64] = np.asarray(np.linalg.lstsq(a, b, rcond=None)[0], dtype=np.float64)
+    return out

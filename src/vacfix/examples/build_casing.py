@@ -35,15 +35,15 @@ BOSS_HEIGHT, BOSS_RADIUS, SCREW_HOLE_RADIUS = 4.0, 5.0, 1.6
 
 HOLES = [(-60.0, 30.0), (-60.0, -30.0), (70.0, 40.0), (-20.0, 40.0)]
 HOLE_RADIUS = 3.5
-SLOT = {"x": (10.5, 60.5), "y": (15.5, 22.5), "depth": 3.5}
+SLOT: dict[str, Any] = {"x": (10.5, 60.5), "y": (15.5, 22.5), "depth": 3.5}
 EMBOSS_ORIGIN, EMBOSS_PITCH, EMBOSS_SIZE, EMBOSS_DEPTH = (-50.5, -10.5), 8.0, 5.0, 3.5
 EMBOSS_GRID = (3, 4)  # columns along x, rows along y
-RIBS = [
+RIBS: list[dict[str, Any]] = [
     {"axis": "y", "at": -80.0, "from": -45.0, "to": 45.0},
     {"axis": "x", "at": -40.0, "from": -40.0, "to": 40.0},
 ]
 RIB_HEIGHT, RIB_BASE, RIB_TIP = 3.5, 6.0, 3.0
-BLOCK = {"x": (30.0, 80.0), "y": (-40.0, 0.0), "z": (5.0, 35.0)}
+BLOCK: dict[str, Any] = {"x": (30.0, 80.0), "y": (-40.0, 0.0), "z": (5.0, 35.0)}
 SCREWS_XY = [
     (-85.0, 50.0),
     (-45.0, 20.0),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 from pathlib import Path
+from typing import Any, cast
 
 import matplotlib
 
@@ -62,7 +63,7 @@ def fig_cell_sheet(view: PlanView, outline: NDArray[np.float64]) -> Figure:
     base = float(cup.get("base_size_mm", 50.0))
     ref = view.bounds[0, :2]
     rows = cell_rows(view)
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, ax = plt.subplots(figsize=(7.0, 5.6), constrained_layout=True)
         o = outline - ref
         ax.add_patch(Polygon(o, closed=True, fc="#f0f0f0", ec="0.3", lw=0.8, label="part outline (above)"))

@@ -8,6 +8,7 @@ same colours for the same things, axes labelled with units.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, cast
 
 import matplotlib
 
@@ -28,7 +29,7 @@ CONTEXT = "#bdbdbd"
 COM = "#e41a1c"
 CONTACT = "#2166ac"
 BALLOON = ["#2166ac", "#f46d43", "#66bd63", "#984ea3"]
-STYLE = {
+STYLE: dict[str, Any] = {
     "font.size": 8,
     "axes.titlesize": 8,
     "axes.labelsize": 8,
@@ -72,20 +73,20 @@ def _scatter_stage(ax: plt.Axes, view: PlanView, before: str, after: str, title:
     was = view.in_set(before)
     kept = view.in_set(after)
     removed = was & ~kept
-    ax.scatter(*view.points[removed, :2].T, s=s, c=REMOVED, lw=0, label=f"removed ({removed.sum():,})", rasterized=True)
-    ax.scatter(*view.points[kept, :2].T, s=s, c=KEPT, lw=0, label=f"kept ({kept.sum():,})", rasterized=True)
+    ax.scatter(view.points[removed, 0], view.points[removed, 1], s=s, c=REMOVED, lw=0, label=f"removed ({removed.sum():,})", rasterized=True)
+    ax.scatter(view.points[kept, 0], view.points[kept, 1], s=s, c=KEPT, lw=0, label=f"kept ({kept.sum():,})", rasterized=True)
     ax.set_title(title)
     ax.legend(loc="upper right", markerscale=4, frameon=False)
 
 
 def fig_stages(view: PlanView, outline: NDArray[np.float64]) -> Figure:
     """Fig. "step1-4": the pipeline stages over the underside, kept vs removed."""
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, axes = plt.subplots(2, 2, figsize=(PAGE_IN, PAGE_IN * 0.62), constrained_layout=True)
         ax = axes.ravel()
         low = view.hit_order == 0
         _xy_axes(ax[0], view, outline)
-        ax[0].scatter(*view.points[~low, :2].T, s=0.6, c=CONTEXT, lw=0, rasterized=True)
+        ax[0].scatter(view.points[~low, 0], view.points[~low, 1], s=0.6, c=CONTEXT, lw=0, rasterized=True)
         _scatter_stage(ax[0], view, "P0", "P_support", f"Step 1: sampling and filters (P0 {len(view.points):,} → P_support)")
         _xy_axes(ax[1], view, outline)
         _scatter_stage(ax[1], view, "P_support", "P3", "Step 2: contact completeness (seal ring)")
@@ -93,7 +94,7 @@ def fig_stages(view: PlanView, outline: NDArray[np.float64]) -> Figure:
         _scatter_stage(ax[2], view, "P3", "P4", "Step 3: structural continuity")
         _xy_axes(ax[3], view, outline)
         p4 = view.in_set("P4")
-        ax[3].scatter(*view.points[p4, :2].T, s=1.0, c=CONTEXT, lw=0, label=f"candidates ({p4.sum():,})", rasterized=True)
+        ax[3].scatter(view.points[p4, 0], view.points[p4, 1], s=1.0, c=CONTEXT, lw=0, label=f"candidates ({p4.sum():,})", rasterized=True)
         lo, hi = view.bounds[0, :2], view.bounds[1, :2]
         side = view.cell_side
         for x in np.arange(lo[0], hi[0] + side, side):
@@ -103,8 +104,8 @@ def fig_stages(view: PlanView, outline: NDArray[np.float64]) -> Figure:
         n = view.chosen_n
         if n is not None and n in view.configs:
             c = view.configs[n]
-            ax[3].scatter(*c.points[:, :2].T, s=18, c=CONTACT, zorder=3, label=f"chosen {n}P contacts")
-        ax[3].scatter(*view.com[:2], s=22, c=COM, marker="o", zorder=4, label="COM")
+            ax[3].scatter(c.points[:, 0], c.points[:, 1], s=18, c=CONTACT, zorder=3, label=f"chosen {n}P contacts")
+        ax[3].scatter(view.com[0], view.com[1], s=22, c=COM, marker="o", zorder=4, label="COM")
         ax[3].set_title(f"Step 4: configurations (cells d = {side * np.sqrt(2):.0f} mm)")
         ax[3].legend(loc="upper right", markerscale=1.5, frameon=False)
     return fig
@@ -112,15 +113,15 @@ def fig_stages(view: PlanView, outline: NDArray[np.float64]) -> Figure:
 
 def fig_step2_problem(view: PlanView, outline: NDArray[np.float64]) -> Figure:
     """Fig. "step2_problem": which P3 points the continuity filter keeps and rejects."""
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, axes = plt.subplots(1, 2, figsize=(PAGE_IN, PAGE_IN * 0.36), constrained_layout=True,
                                  gridspec_kw={"width_ratios": [1.0, 1.3]})
         p3 = view.in_set("P3")
         kept = view.in_set("P4")
         rejected = p3 & ~kept
         _xy_axes(axes[0], view, outline)
-        axes[0].scatter(*view.points[kept, :2].T, s=1.2, c=KEPT, lw=0, label=f"kept ({kept.sum():,})", rasterized=True)
-        axes[0].scatter(*view.points[rejected, :2].T, s=1.2, c=REMOVED, lw=0, label=f"Z-discontinuous ({rejected.sum():,})", rasterized=True)
+        axes[0].scatter(view.points[kept, 0], view.points[kept, 1], s=1.2, c=KEPT, lw=0, label=f"kept ({kept.sum():,})", rasterized=True)
+        axes[0].scatter(view.points[rejected, 0], view.points[rejected, 1], s=1.2, c=REMOVED, lw=0, label=f"Z-discontinuous ({rejected.sum():,})", rasterized=True)
         axes[0].set_title("Step 2 points, top view")
         axes[0].legend(loc="upper right", markerscale=4, frameon=False)
         # Side view: upper (a) and lower (b) parts of the Step-2 points.
@@ -151,15 +152,15 @@ def support_polygon(points_xy: NDArray[np.float64], radius: float, k: int = 48) 
 def _draw_config(ax: plt.Axes, view: PlanView, c: ConfigView, outline: NDArray[np.float64], title: str) -> None:
     _xy_axes(ax, view, outline)
     p4 = view.in_set("P4")
-    ax.scatter(*view.points[p4, :2].T, s=0.8, c=CONTEXT, lw=0, rasterized=True)
+    ax.scatter(view.points[p4, 0], view.points[p4, 1], s=0.8, c=CONTEXT, lw=0, rasterized=True)
     ax.add_patch(Polygon(support_polygon(c.points[:, :2], view.radius), closed=True, fc=CONTACT, alpha=0.12, ec=CONTACT, lw=0.8,
                          label="support region"))
     for j, p in enumerate(c.points):
         ax.add_patch(Circle(p[:2], view.radius, fc="none", ec=CONTACT, lw=0.8))
         ax.annotate(f"B{j + 1}", p[:2], xytext=(4, 4), textcoords="offset points", fontsize=7, color=CONTACT)
-    ax.scatter(*c.points[:, :2].T, s=10, c=CONTACT, zorder=3, label="balloon contacts")
-    ax.scatter(*view.com[:2], s=18, c=COM, zorder=4, label="COM")
-    ax.scatter(*view.screw_positions[:, :2].T, s=10, marker="x", c="k", lw=0.8, zorder=4, label="screws")
+    ax.scatter(c.points[:, 0], c.points[:, 1], s=10, c=CONTACT, zorder=3, label="balloon contacts")
+    ax.scatter(view.com[0], view.com[1], s=18, c=COM, zorder=4, label="COM")
+    ax.scatter(view.screw_positions[:, 0], view.screw_positions[:, 1], s=10, marker="x", c="k", lw=0.8, zorder=4, label="screws")
     ax.set_title(f"{title}: margin {c.margin:.1f} mm")
     ax.legend(loc="upper right", frameon=False)
 
@@ -167,7 +168,7 @@ def _draw_config(ax: plt.Axes, view: PlanView, c: ConfigView, outline: NDArray[n
 def fig_convexhull(view: PlanView, outline: NDArray[np.float64]) -> Figure:
     """Fig. "convexhull": best 2P and best 3P on the XY plane with disks, region and COM."""
     ns = [n for n in (2, 3, 4) if n in view.configs][:2] or list(view.configs)[:2]
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, axes = plt.subplots(1, max(1, len(ns)), figsize=(PAGE_IN, PAGE_IN * 0.36), constrained_layout=True, squeeze=False)
         for ax, n in zip(axes[0], ns):
             _draw_config(ax, view, view.configs[n], outline, f"best {n}P")
@@ -184,7 +185,7 @@ def fig_ft(view: PlanView) -> Figure:
     s = len(view.screw_ids)
     cols = min(s, 5)
     rows_per = int(np.ceil(s / cols))
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, axes = plt.subplots(rows_per * len(ns), cols, figsize=(PAGE_IN, 1.35 * rows_per * len(ns) + 0.4),
                                  constrained_layout=True, squeeze=False, sharex=True)
         press = view.sweep
@@ -231,7 +232,7 @@ def fig_table1(view: PlanView) -> Figure:
             cols += ["#fde0dd" if v < -view.f_max else ("#f7f7f7" if v >= 0 else "#fff7bc") for v in f]
         rows.append([sid] + vals)
         colours.append(["white"] + cols)
-    with plt.rc_context(STYLE):
+    with plt.rc_context(cast(Any, STYLE)):
         fig, ax = plt.subplots(figsize=(COLUMN_IN * 1.4, 0.22 * (len(rows) + 2) + 0.4))
         ax.axis("off")
         table = ax.table(cellText=rows, colLabels=header, cellColours=colours, loc="center", cellLoc="right")
