@@ -119,3 +119,17 @@ def test_cell_count_formula_matches_enumeration(n):
     ok = compatible_pairs(xy, cells, "cells", 60.0)
     _, per_cell = np.unique(cells, axis=0, return_counts=True)
     assert elementary_symmetric(per_cell, n) == count_configurations(ok, n) == len(brute_force_configurations(ok, n))
+
+
+def test_parallel_scan_equals_serial(monkeypatch):
+    import vacfix.search as search
+
+    cand, com, loads = random_candidates(7, c=60)
+    monkeypatch.setattr(search, "PARALLEL_MIN_CONFIGURATIONS", 1)
+    monkeypatch.setenv("VACFIX_WORKERS", "2")
+    par = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7)
+    monkeypatch.setenv("VACFIX_WORKERS", "1")
+    ser = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7)
+    np.testing.assert_array_equal(par.config, ser.config)
+    assert (par.n_hull, par.n_hold_all, par.worst_threshold, par.margin) == (ser.n_hull, ser.n_hold_all, ser.worst_threshold, ser.margin)
+    np.testing.assert_array_equal(par.shortlist, ser.shortlist)

@@ -199,39 +199,18 @@ def search_best(
     sub = Candidates(cand.points[idx], cand.normals[idx], cand.cells[idx], cand.record_index[idx])
     say(f"{n} modules: scoring {total:,} configurations")
 
-    best_key: tuple[bool, float, float] | None = None
-    best_row: NDArray[np.int64] | None = None
-    n_hull = n_hold = 0
-    top_rows = np.zeros((0, n), np.int64)
-    top_keys = np.zeros((0, 3))
-    wide_rows = np.zeros((0, n), np.int64)
-    wide_margin = np.zeros(0)
     scorer = GramScorer(sub, com, loads)
-    for local in iter_configurations(ok, n):
-        keep, holds, worst, margin = _score_block(local, sub, com, loads, radius, f_max, press, hull_rule, scorer)
-        block = idx[local]
-        if keep.size == 0:
-            continue
-        n_hull += int(keep.size)
-        n_hold += int(holds.sum())
-        # First maximum of (holds, worst, margin) in block order = lexicographically smallest row.
-        order = np.lexsort((-margin, -worst, ~holds))
-        k = int(order[0])
-        key = (bool(holds[k]), float(worst[k]), float(margin[k]))
-        if best_key is None or key > best_key:
-            best_key, best_row = key, block[keep[k]].copy()
-        if shortlist:
-            rows = block[keep]
-            cand_keys = np.column_stack([holds.astype(float), worst, margin])
-            top_rows = np.concatenate([top_rows, rows[order[:shortlist]]])
-            top_keys = np.concatenate([top_keys, cand_keys[order[:shortlist]]])
-            o = np.lexsort((-top_keys[:, 2], -top_keys[:, 1], -top_keys[:, 0]), axis=0)[:shortlist]
-            top_rows, top_keys = top_rows[o], top_keys[o]
-            om = np.argsort(-margin, kind="stable")[:shortlist]
-            wide_rows = np.concatenate([wide_rows, rows[om]])
-            wide_margin = np.concatenate([wide_margin, margin[om]])
-            o = np.argsort(-wide_margin, kind="stable")[:shortlist]
-            wide_rows, wide_margin = wide_rows[o], wide_margin[o]
+    blocks = list(iter_configurations(ok, n))
+    ctx = _ScanContext(blocks, idx, sub, com, loads, radius, f_max, press, hull_rule, scorer, shortlist, n)
+    workers = _worker_count(total)
+    if workers > 1:
+        say(f"{n} modules: scoring on {workers} processes")
+        parts = _scan_parallel(ctx, workers)
+    else:
+        parts = [_scan(ctx, 0, len(blocks))]
+    merged = _merge(parts, n, shortlist)
+    best_key, best_row, n_hull, n_hold = merged.best_key, merged.best_row, merged.n_hull, merged.n_hold
+    top_rows, wide_rows = merged.top_rows, merged.wide_rows
     short = None
     if shortlist:
         both = np.concatenate([top_rows, wide_rows])
@@ -241,6 +220,135 @@ def search_best(
         return SearchResult(n, None, False, 0.0, -np.inf, total, 0, 0, thinned, step, tuple(messages))
     assert best_row is not None
     return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages), short)
+
+
+@dataclass
+class _ScanContext:
+    blocks: list[NDArray[np.int64]]
+    idx: NDArray[np.int64]
+    sub: Candidates
+    com: NDArray[np.float64]
+    loads: Loads
+    radius: float
+    f_max: float
+    press: float
+    hull_rule: str
+    scorer: GramScorer
+    shortlist: int
+    n: int
+
+
+@dataclass
+class _Partial:
+    """What a run of blocks contributes; merging partials in order equals one serial scan."""
+
+    best_key: tuple[bool, float, float] | None
+    best_row: NDArray[np.int64] | None
+    n_hull: int
+    n_hold: int
+    top_rows: NDArray[np.int64]
+    top_keys: NDArray[np.float64]
+    wide_rows: NDArray[np.int64]
+    wide_margin: NDArray[np.float64]
+
+
+def _keep_top(rows: NDArray[np.int64], keys: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    o = np.lexsort((-keys[:, 2], -keys[:, 1], -keys[:, 0]))[:k]  # stable: earlier rows win ties
+    return rows[o], keys[o]
+
+
+def _keep_wide(rows: NDArray[np.int64], margin: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    o = np.argsort(-margin, kind="stable")[:k]
+    return rows[o], margin[o]
+
+
+def _scan(ctx: _ScanContext, begin: int, end: int) -> _Partial:
+    """Score blocks[begin:end] in order."""
+    n, k_short = ctx.n, ctx.shortlist
+    out = _Partial(None, None, 0, 0, np.zeros((0, n), np.int64), np.zeros((0, 3)), np.zeros((0, n), np.int64), np.zeros(0))
+    for local in ctx.blocks[begin:end]:
+        keep, holds, worst, margin = _score_block(local, ctx.sub, ctx.com, ctx.loads, ctx.radius, ctx.f_max, ctx.press, ctx.hull_rule, ctx.scorer)
+        if keep.size == 0:
+            continue
+        block = ctx.idx[local]
+        out.n_hull += int(keep.size)
+        out.n_hold += int(holds.sum())
+        # First maximum of (holds, worst, margin) in block order = lexicographically smallest row.
+        order = np.lexsort((-margin, -worst, ~holds))
+        k = int(order[0])
+        key = (bool(holds[k]), float(worst[k]), float(margin[k]))
+        if out.best_key is None or key > out.best_key:
+            out.best_key, out.best_row = key, block[keep[k]].copy()
+        if k_short:
+            rows = block[keep]
+            keys = np.column_stack([holds.astype(float), worst, margin])
+            out.top_rows, out.top_keys = _keep_top(np.concatenate([out.top_rows, rows[order[:k_short]]]),
+                                                   np.concatenate([out.top_keys, keys[order[:k_short]]]), k_short)
+            om = np.argsort(-margin, kind="stable")[:k_short]
+            out.wide_rows, out.wide_margin = _keep_wide(np.concatenate([out.wide_rows, rows[om]]),
+                                                        np.concatenate([out.wide_margin, margin[om]]), k_short)
+    return out
+
+
+def _merge(parts: list[_Partial], n: int, k_short: int) -> _Partial:
+    out = _Partial(None, None, 0, 0, np.zeros((0, n), np.int64), np.zeros((0, 3)), np.zeros((0, n), np.int64), np.zeros(0))
+    for p in parts:
+        out.n_hull += p.n_hull
+        out.n_hold += p.n_hold
+        if p.best_key is not None and (out.best_key is None or p.best_key > out.best_key):
+            out.best_key, out.best_row = p.best_key, p.best_row
+        if k_short:
+            out.top_rows, out.top_keys = _keep_top(np.concatenate([out.top_rows, p.top_rows]), np.concatenate([out.top_keys, p.top_keys]), k_short)
+            out.wide_rows, out.wide_margin = _keep_wide(np.concatenate([out.wide_rows, p.wide_rows]),
+                                                        np.concatenate([out.wide_margin, p.wide_margin]), k_short)
+    return out
+
+
+PARALLEL_MIN_CONFIGURATIONS = 1_000_000
+"""Below this many configurations one process scores them all (forking costs more)."""
+
+_CTX: _ScanContext | None = None
+
+
+def _worker_count(total: int) -> int:
+    import multiprocessing as mp
+    import os
+
+    if total < PARALLEL_MIN_CONFIGURATIONS or "fork" not in mp.get_all_start_methods():
+        return 1
+    want = os.environ.get("VACFIX_WORKERS")
+    n = int(want) if want and want.isdigit() else (os.cpu_count() or 1)
+    return max(1, min(n, 4))
+
+
+def _init_worker() -> None:
+    """Workers die quietly when the pool (or the user) stops them; the parent reports."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _scan_range(bounds: tuple[int, int]) -> _Partial:
+    assert _CTX is not None
+    return _scan(_CTX, *bounds)
+
+
+def _scan_parallel(ctx: _ScanContext, workers: int) -> list[_Partial]:
+    """Score contiguous runs of blocks in forked workers; the partials come back in order."""
+    import multiprocessing as mp
+
+    global _CTX
+    sizes = np.array([b.shape[0] for b in ctx.blocks], dtype=np.int64)
+    cuts = np.searchsorted(np.cumsum(sizes), np.arange(1, workers) * sizes.sum() / workers)
+    edges = [0, *[int(c) + 1 for c in cuts], len(ctx.blocks)]
+    ranges = [(edges[i], max(edges[i], edges[i + 1])) for i in range(workers)]
+    _CTX = ctx
+    try:
+        with mp.get_context("fork").Pool(workers, initializer=_init_worker) as pool:
+            return pool.map(_scan_range, ranges)
+    finally:
+        _CTX = None
 
 
 def brute_force_best(
