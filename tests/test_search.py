@@ -43,7 +43,12 @@ def test_search_equals_brute_force(seed, n):
         assert res.config is None
         return
     np.testing.assert_array_equal(res.config, best)
-    assert (res.holds_all, res.worst_threshold, res.margin) == key
+    # The compiled evaluator solves the same normal equations in another order: equal to rounding.
+    assert res.holds_all == key[0]
+    assert res.worst_threshold == pytest.approx(key[1], rel=1e-9)
+    assert res.margin == pytest.approx(key[2], rel=1e-12)
+    numpy_res = search_best(cand, n, com, loads, 8.7, 5.7, 18.0, compiled=False)
+    assert (numpy_res.holds_all, numpy_res.worst_threshold, numpy_res.margin) == key
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -127,9 +132,9 @@ def test_parallel_scan_equals_serial(monkeypatch):
     cand, com, loads = random_candidates(7, c=60)
     monkeypatch.setattr(search, "PARALLEL_MIN_CONFIGURATIONS", 1)
     monkeypatch.setenv("VACFIX_WORKERS", "2")
-    par = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7)
+    par = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7, compiled=False)
     monkeypatch.setenv("VACFIX_WORKERS", "1")
-    ser = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7)
+    ser = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, shortlist=7, compiled=False)
     np.testing.assert_array_equal(par.config, ser.config)
     assert (par.n_hull, par.n_hold_all, par.worst_threshold, par.margin) == (ser.n_hull, ser.n_hold_all, ser.worst_threshold, ser.margin)
     np.testing.assert_array_equal(par.shortlist, ser.shortlist)

@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vacfix import kernels
 from vacfix.configurations import compatible_pairs, count_configurations, hull_margin, iter_configurations
 from vacfix.statics import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
 
@@ -58,10 +59,10 @@ class SearchResult:
     """Hull margin of the COM (mm)."""
     n_configurations: int
     """Pairwise-compatible n-subsets searched."""
-    n_hull: int
-    """Of those, how many pass the hull test."""
-    n_hold_all: int
-    """Of those, how many hold every screw."""
+    n_hull: int | None
+    """Of those, how many pass the hull test (None: the pruned search does not count them)."""
+    n_hold_all: int | None
+    """Of those, how many hold every screw (None: not counted)."""
     thinned_to: int | None = None
     """Candidates left after thinning (None: all were searched)."""
     thin_step: int = 1
@@ -71,6 +72,11 @@ class SearchResult:
     shortlist: NDArray[np.int64] | None = None
     """(K, n) runners-up for the area model's re-evaluation: the best rows by the
     point key and by hull margin (candidate indices, best first, deduplicated)."""
+    method: str = "exhaustive"
+    """How the optimum was found: "exhaustive" (every configuration scored), "pruned"
+    (compiled branch and bound, exact), or "thinned" (exhaustive over a sub-grid)."""
+    n_evaluated: int | None = None
+    """Configurations whose statics were evaluated (the rest were pruned or failed the hull test)."""
 
 
 class GramScorer:
@@ -106,6 +112,10 @@ class GramScorer:
             a = build_equilibrium(self.cand.points[rows[bad]], self.cand.normals[rows[bad]], self.com)
             alpha[bad], beta[bad] = affine_forces(a, self.loads)
         return alpha, beta
+
+
+PAIR_SCAN = 25
+"""Pairs the compiled 2-module scan scores per budget unit (one unit: one 3-module tree walk)."""
 
 
 def elementary_symmetric(counts: NDArray[np.int64], n: int) -> int:
@@ -157,19 +167,51 @@ def search_best(
     spacing: str = "cells",
     footprint: float = 60.0,
     hull_rule: str = "disks",
-    budget: int = 20_000_000,
+    budget: int = 4_000_000,
     grid_step: float = 2.0,
     progress: Callable[[str], None] | None = None,
     shortlist: int = 0,
+    compiled: bool = True,
 ) -> SearchResult:
-    """The best n-module configuration by SPEC's key, searched exhaustively.
+    """The best n-module configuration by SPEC's key, exactly.
 
     With ``shortlist`` > 0, also keep that many runners-up by the point key
     and that many by hull margin (for the area model to re-evaluate).
+
+    For 2 and 3 modules with the disks hull rule the compiled kernels are used
+    (``compiled=False`` forces the numpy search): the 2-module scan scores every
+    pair, the 3-module branch and bound prunes only what provably cannot rank
+    (see :mod:`vacfix.kernels`). Their budget counts candidate pairs: up to
+    ``budget`` pairs for 3 modules (one tree walk each) and ``PAIR_SCAN`` times as
+    many for 2. Otherwise (4 modules, the offsets hull rule, or numba missing)
+    numpy scores every configuration, up to ``budget`` of them. Past the budget
+    the candidates are thinned to a coarser sub-grid and the result says so.
     """
     say = progress or (lambda _m: None)
     all_idx = np.arange(cand.points.shape[0])
     messages: list[str] = []
+    if compiled and kernels.AVAILABLE and hull_rule == "disks" and n in (2, 3) and cand.points.shape[0] >= n:
+        # The budget counts candidate pairs: the 3-module search walks the tree once per pair;
+        # the 2-module scan only scores each pair, PAIR_SCAN times cheaper.
+        limit = budget * (1 if n == 3 else PAIR_SCAN)
+        step, idx = 1, all_idx
+        while idx.size * (idx.size - 1) // 2 > limit:
+            step += 1
+            ij = np.round(cand.points[:, :2] / grid_step).astype(np.int64)
+            idx = all_idx[(ij[:, 0] % step == 0) & (ij[:, 1] % step == 0)]
+        sub = cand if step == 1 else Candidates(cand.points[idx], cand.normals[idx], cand.cells[idx], cand.record_index[idx])
+        fast = _search_compiled(sub, n, com, loads, radius, f_max, press, spacing, footprint, shortlist, say)
+        if fast is not None:
+            if step == 1:
+                return fast
+            messages.append(
+                f"{n} modules: {cand.points.shape[0]:,} candidates are more than the search budget ({budget:,}) allows; "
+                f"searched every {step}th grid point ({idx.size:,} candidates) — raise --search-budget for the full search"
+            )
+            return replace(
+                fast, config=None if fast.config is None else idx[fast.config], thinned_to=int(idx.size), thin_step=step,
+                shortlist=None if fast.shortlist is None else idx[fast.shortlist], messages=tuple(messages),
+            )
 
     def estimate(sel: NDArray[np.int64]) -> int:
         """Configurations among the selected candidates, without a (C, C) matrix where that is big."""
@@ -217,9 +259,149 @@ def search_best(
         _, first = np.unique(both, axis=0, return_index=True)
         short = both[np.sort(first)]
     if best_key is None:
-        return SearchResult(n, None, False, 0.0, -np.inf, total, 0, 0, thinned, step, tuple(messages))
+        return SearchResult(n, None, False, 0.0, -np.inf, total, 0, 0, thinned, step, tuple(messages),
+                            method="thinned" if thinned is not None else "exhaustive", n_evaluated=0)
     assert best_row is not None
-    return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages), short)
+    return SearchResult(n, best_row, best_key[0], best_key[1], best_key[2], total, n_hull, n_hold, thinned, step, tuple(messages), short,
+                        method="thinned" if thinned is not None else "exhaustive", n_evaluated=n_hull)
+
+
+def _count(cand: Candidates, n: int, spacing: str, footprint: float) -> int:
+    if spacing == "cells":
+        _, per_cell = np.unique(cand.cells, axis=0, return_counts=True)
+        return elementary_symmetric(per_cell, n)
+    return count_configurations(compatible_pairs(cand.points[:, :2], cand.cells, spacing, footprint), n)
+
+
+def _rank(rows: NDArray[np.int64], keys: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The best k distinct rows by key (holds, worst, margin) descending, then by sorted indices."""
+    if rows.shape[0] == 0:
+        return rows, keys
+    rows = np.sort(rows, axis=1)
+    o = np.lexsort(tuple(rows[:, q] for q in range(rows.shape[1] - 1, -1, -1)) + (-keys[:, 2], -keys[:, 1], -keys[:, 0]))
+    rows, keys = rows[o], keys[o]
+    _, first = np.unique(rows, axis=0, return_index=True)
+    keep = np.sort(first)[:k]
+    return rows[keep], keys[keep]
+
+
+def _lists(values: NDArray[np.float64], rows: NDArray[np.int64], fill: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The kernels' per-chunk ranked lists, concatenated."""
+    n = rows.shape[-1]
+    if rows.shape[1] == 0:
+        return values.reshape((0,) + values.shape[2:]), np.zeros((0, n), np.int64)
+    vals = np.concatenate([values[ch, : int(fill[ch])] for ch in range(fill.shape[0])])
+    return vals, np.concatenate([rows[ch, : int(fill[ch])] for ch in range(fill.shape[0])]).reshape(-1, n)
+
+
+CHUNKS = 64
+"""Chunks of first indices the kernels split the work into (spread over the cores)."""
+
+
+def _search_compiled(
+    cand: Candidates, n: int, com: NDArray[np.float64], loads: Loads, radius: float, f_max: float, press: float,
+    spacing: str, footprint: float, shortlist: int, say: Callable[[str], None],
+) -> SearchResult | None:
+    """The compiled 2-module scan or 3-module branch and bound; None when numpy must take over."""
+    kernels.set_threads()
+    c = cand.points.shape[0]
+    cols = np.ascontiguousarray(np.concatenate([cand.normals, np.cross(cand.points - com, cand.normals)], axis=1))
+    b0 = np.ascontiguousarray(loads.b_gravity[None, :] + loads.b_torque)
+    bp = np.ascontiguousarray(loads.b_press)
+    xy = np.ascontiguousarray(cand.points[:, :2])
+    cells = np.ascontiguousarray(cand.cells.astype(np.int64))
+    by_distance = spacing != "cells"
+    k_short, k_wide = max(1, shortlist), shortlist
+    geometry = (by_distance, float(footprint))
+    total = _count(cand, n, spacing, footprint)
+    if n == 2:
+        say(f"2 modules: scoring all {total:,} configurations")
+        keys, krows, kfill, marg, mrows, mfill, counts, badrows, nbad = kernels.search2(
+            cols, xy, cells, *geometry, b0, bp, float(com[0]), float(com[1]), float(radius), float(f_max), float(press),
+            k_short, CHUNKS)
+        order = np.arange(c)
+        n_hull: int | None = int(counts[:, 1].sum())
+        n_hold: int | None = int(counts[:, 2].sum())
+        evaluated: int | None = n_hull
+    else:
+        say(f"3 modules: branch and bound over {total:,} configurations")
+        a2 = (cols**2).sum(axis=1)
+        rhs0, rhsp = cols @ b0.T, cols @ bp.T
+
+        def run3(sel: NDArray[np.int64], bar: NDArray[np.float64], bar_margin: float):  # type: ignore[no-untyped-def]
+            """search3 over the candidates sel (in the order of their own tree) from the given bars."""
+            tree = kernels.Tree(xy[sel], cols[sel], cells[sel], b0, bp)
+            t = sel[tree.order]
+            out = kernels.search3(
+                cols[t], a2[t], rhs0[t], rhsp[t], np.ascontiguousarray(xy[t]), cells[t], t, *geometry, b0, bp,
+                float(com[0]), float(com[1]), float(radius), float(f_max), float(press), tree.mid, tree.half, tree.ac,
+                tree.a2c, tree.hw, tree.start, tree.end, tree.left, tree.right, tree.cell, tree.rhs0, tree.rhsp,
+                tree.frontier(3), bar, float(bar_margin), k_short, k_wide, CHUNKS, np.full(1, -np.inf))
+            return out, t
+
+        # Seed the bars: spread-out subsamples of growing size, each searched exactly from the bars
+        # of the one before, then their best improved one contact at a time over every candidate.
+        # Every triple met is a real configuration, so K-th bests of them are bars K triples reach.
+        bar, bar_margin = np.full(3, -np.inf), -np.inf
+        best_rows = np.zeros((0, 3), np.int64)
+
+        def raise_bars(keys_l: NDArray[np.float64], rows_l: NDArray[np.int64], margins: NDArray[np.float64]) -> None:
+            nonlocal bar, bar_margin, best_rows
+            rows_l, keys_l = _rank(rows_l, keys_l, k_short)
+            if rows_l.shape[0]:
+                best_rows = rows_l
+            if rows_l.shape[0] >= k_short and tuple(keys_l[-1]) > tuple(bar):
+                bar = keys_l[-1].copy()
+            if k_wide and margins.size >= k_wide:
+                bar_margin = max(bar_margin, float(np.sort(margins)[::-1][k_wide - 1]))
+
+        if c > 360:
+            size = 120
+            while size * 3 <= c:
+                (s_keys, s_rows, s_kfill, s_marg, _, s_mfill, *_), _ = run3(
+                    np.linspace(0, c - 1, size).round().astype(np.int64), bar, bar_margin)
+                keys_l, rows_l = _lists(s_keys, s_rows, s_kfill)
+                raise_bars(keys_l, rows_l, np.concatenate([s_marg[ch, : int(s_mfill[ch])] for ch in range(CHUNKS)]))
+                size *= 3
+            t_all = kernels.Tree(xy, cols, cells, b0, bp).order
+            pos = np.empty(c, np.int64)
+            pos[t_all] = np.arange(c)
+            p_keys, p_rows, p_fill, p_marg, _, p_mfill = kernels.polish3(
+                cols[t_all], np.ascontiguousarray(xy[t_all]), cells[t_all], t_all, *geometry, b0, bp, float(com[0]),
+                float(com[1]), float(radius), float(f_max), float(press), np.ascontiguousarray(pos[best_rows]),
+                k_short, k_wide, 3)
+            raise_bars(p_keys[:p_fill], p_rows[:p_fill], p_marg[:p_mfill] if k_wide else np.zeros(0))
+        (keys, krows, kfill, marg, mrows, mfill, badrows, nbad, stats), order = run3(np.arange(c), bar, bar_margin)
+        n_hull = n_hold = None
+        evaluated = int(stats[:, 3].sum())
+    if np.any(nbad > kernels.BAD_CAP):
+        say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
+        return None
+    k_keys, k_rows = _lists(keys, krows, kfill)
+    m_vals, m_rows = _lists(marg, mrows, mfill)
+    # Ill-conditioned configurations: numpy's SVD path, as the exhaustive search does.
+    bad = np.concatenate([order[badrows[ch, : int(nbad[ch])]] for ch in range(CHUNKS)]).reshape(-1, n)
+    if bad.shape[0]:
+        keep, holds, worst, margin = _score_block(bad, cand, com, loads, radius, f_max, press, "disks")
+        k_rows = np.concatenate([k_rows, bad[keep]])
+        k_keys = np.concatenate([k_keys, np.column_stack([holds.astype(float), worst, margin])])
+        if n_hold is not None:
+            n_hold += int(holds.sum())
+        if n == 3 and evaluated is not None:
+            evaluated += int(keep.size)
+    k_rows, k_keys = _rank(k_rows, k_keys, k_short)
+    method = "exhaustive" if n == 2 else "pruned"
+    if k_rows.shape[0] == 0:
+        return SearchResult(n, None, False, 0.0, -np.inf, total, n_hull, n_hold, None, 1, (), method=method, n_evaluated=evaluated)
+    short = None
+    if shortlist:
+        w_rows, _ = _rank(m_rows, np.column_stack([np.zeros((m_vals.size, 2)), m_vals]), k_wide)
+        both = np.concatenate([k_rows, w_rows])
+        _, first = np.unique(both, axis=0, return_index=True)
+        short = both[np.sort(first)]
+    best = k_keys[0]
+    return SearchResult(n, k_rows[0].copy(), bool(best[0] > 0.5), float(best[1]), float(best[2]), total, n_hull, n_hold,
+                        None, 1, (), short, method=method, n_evaluated=evaluated)
 
 
 @dataclass
