@@ -122,7 +122,9 @@ def test_face_and_screw_order_do_not_change_the_choice(tmp_path, casing_part):
     ref = plan(casing_part, screws, config=cfg, search_budget=200_000)
     mesh = casing_part.mesh.copy()
     mesh.faces = mesh.faces[np.random.default_rng(3).permutation(len(mesh.faces))]
-    other = plan(load_mesh(mesh, mass_kg=1.19), list(reversed(screws)), config=cfg, search_budget=200_000)
+    # The posed copy has lost the file's zero-area slivers, so it is judged open and would take the
+    # surface centroid; give it the same COM, so only the orders differ.
+    other = plan(load_mesh(mesh, mass_kg=1.19, com=casing_part.com), list(reversed(screws)), config=cfg, search_budget=200_000)
     assert other.chosen_n == ref.chosen_n
     np.testing.assert_allclose(other.chosen.points, ref.chosen.points)
 
