@@ -198,7 +198,8 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--sweep-step", type=float, default=d.sweep_step_n, metavar="N", help=f"press sweep step for the curves [{d.sweep_step_n}]")
     g.add_argument("--table-z", type=float, metavar="MM", help="table height in the posed frame [lowest contact at mid-stroke]")
     g.add_argument("--search-budget", type=int, default=4_000_000, metavar="N",
-                   help="most configurations scored per n before candidates are thinned [4,000,000]")
+                   help="work per n before candidates are thinned: candidate pairs walked by the exact 3-module "
+                        "search (25x as many pairs for 2 modules), configurations scored by numpy for 4 [4,000,000]")
     g.add_argument("--no-report", action="store_true", help="write plan.json and Table I only (no figures, cell sheet or report.html)")
 
 
@@ -223,6 +224,12 @@ def _thr(v: float) -> str:
     return "never" if not np.isfinite(v) else f"{v:.2f}"
 
 
+def _search_line(n: int, s: Any) -> str:
+    if s.n_hull is None:  # the exact branch and bound does not count what it prunes
+        return f"{n}P {s.n_configurations:,} searched exactly by branch and bound ({s.n_evaluated or 0:,} evaluated)"
+    return f"{n}P {s.n_configurations:,} searched, {s.n_hull:,} pass the hull test, {s.n_hold_all:,} hold every screw"
+
+
 def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
     """The one-screen summary of a plan."""
     part, cfg = plan.part, plan.config
@@ -230,10 +237,7 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
         f"{part.source}: {len(part.mesh.faces):,} faces; mass {part.mass_kg:.3f} kg ({part.mass_source}); "
         f"COM ({', '.join(f'{v:.1f}' for v in part.com)}) mm ({part.com_source})",
         "candidates: " + "  ".join(f"{k} {v:,}" for k, v in plan.record.counts().items()),
-        "configurations: " + "  ".join(
-            f"{n}P {s.n_configurations:,} searched, {s.n_hull:,} pass the hull test, {s.n_hold_all:,} hold every screw"
-            for n, s in plan.searches.items()
-        ),
+        "configurations: " + "  ".join(_search_line(n, s) for n, s in plan.searches.items()),
     ]
     c = plan.chosen
     if c is None:

@@ -68,6 +68,7 @@ def configuration_dict(c: Configuration) -> dict[str, Any]:
         "worst_threshold_n": _r(c.worst_threshold, 4),
         "search": {
             "configurations": c.search.n_configurations,
+            "method": c.search.method,
             "pass_hull": c.search.n_hull,
             "hold_all": c.search.n_hold_all,
             "thinned_to": c.search.thinned_to,
@@ -197,6 +198,7 @@ def plan_dict(plan: Plan, created: str | None = None) -> dict[str, Any]:
         "searches": {
             str(n): {
                 "configurations": s.n_configurations,
+                "method": s.method,
                 "pass_hull": s.n_hull,
                 "hold_all": s.n_hold_all,
                 "thinned_to": s.thinned_to,
