@@ -411,7 +411,7 @@ def _bar(keys: NDArray[np.float64], kfill: int, k_short: int, seed_key: NDArray[
 def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, cx, cy, r, f_max, press,
             node_mid, node_half, node_ac, node_a2c, node_hw, node_start, node_end, node_left,
             node_right, node_cell, node_rhs0, node_rhsp, frontier,
-            seed_key, seed_margin, k_short, k_wide, n_chunks, shared_w):  # type: ignore[no-untyped-def]
+            seed_key, seed_margin, k_short, k_wide, n_chunks, shared_w, key_list):  # type: ignore[no-untyped-def]
     """The best K triples by key and by margin, per chunk of first indices, with pruning.
 
     Arrays are in tree order: node k holds points node_start[k]:node_end[k], lies in the
@@ -419,7 +419,8 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
     starts from the nodes ``frontier`` (a cut through the tree: the levels above it are
     seldom pruned as a whole, so testing them is wasted work).
     ``seed_key`` (3,) is a key that K real triples reach (the pruning starts from it);
-    ``seed_margin`` a margin that K real triples reach. ``shared_w`` (1,) is where chunks
+    ``seed_margin`` a margin that K real triples reach. With ``key_list`` False only the
+    margin list is kept (a geometric search: no statics). ``shared_w`` (1,) is where chunks
     post the worst-screw threshold of their K-th best, so every chunk prunes with the
     best bar found anywhere; a stale or lost post only weakens pruning, never the result.
     Returns per chunk the two ranked
@@ -496,7 +497,7 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
                 need_wide = k_wide > 0 and mbound >= mw - 1e-9
                 inf_mode = kw == np.inf
                 # With no contact ever overloading at the bar, the margin decides among the best.
-                if inf_mode and mbound < km - 1e-9 and not need_wide:
+                if not need_wide and (not key_list or (inf_mode and mbound < km - 1e-9)):
                     continue
                 stats[ch, 0] += 1
                 det_ij = _pair_frame(a, i, j, q1, q2)
@@ -581,8 +582,11 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
                     if hull_cut and (nx * node_mid[nd, 0] + ny * node_mid[nd, 1] + abs(nx) * node_half[nd, 0]
                                      + abs(ny) * node_half[nd, 1]) < phi_min:
                         continue
-                    if can_kill and (not need_wide or _wide_dead(node_mid, node_half, nd, xy, i, cx, cy, rho_w)
-                                     or _wide_dead(node_mid, node_half, nd, xy, j, cx, cy, rho_w)):
+                    wide_dead = not need_wide or _wide_dead(node_mid, node_half, nd, xy, i, cx, cy, rho_w) or _wide_dead(
+                        node_mid, node_half, nd, xy, j, cx, cy, rho_w)
+                    if wide_dead and not key_list:
+                        continue
+                    if can_kill and key_list and wide_dead:
                         x1 = _dot6r(q1, node_ac, nd)
                         x2 = _dot6r(q2, node_ac, nd)
                         uc = math.sqrt(max(node_a2c[nd] - x1 * x1 - x2 * x2, 0.0))
@@ -645,6 +649,8 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
                                 continue
                             _sorted_ids(orig, i, j, v, ids)
                             mfill[ch] = _insert_margin(marg[ch], mrows[ch], mfill[ch], m, ids)
+                        if not key_list:
+                            continue
                         if can_kill:
                             x1 = _dot6r(q1, a, v)
                             x2 = _dot6r(q2, a, v)

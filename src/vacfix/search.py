@@ -328,7 +328,8 @@ def _search_compiled(
         a2 = (cols**2).sum(axis=1)
         rhs0, rhsp = cols @ b0.T, cols @ bp.T
 
-        def run3(sel: NDArray[np.int64], bar: NDArray[np.float64], bar_margin: float):  # type: ignore[no-untyped-def]
+        def run3(sel: NDArray[np.int64], bar: NDArray[np.float64], bar_margin: float, key_list: bool = True,
+                 wide: int = k_wide):  # type: ignore[no-untyped-def]
             """search3 over the candidates sel (in the order of their own tree) from the given bars."""
             tree = kernels.Tree(xy[sel], cols[sel], cells[sel], b0, bp)
             t = sel[tree.order]
@@ -336,7 +337,7 @@ def _search_compiled(
                 cols[t], a2[t], rhs0[t], rhsp[t], np.ascontiguousarray(xy[t]), cells[t], t, *geometry, b0, bp,
                 float(com[0]), float(com[1]), float(radius), float(f_max), float(press), tree.mid, tree.half, tree.ac,
                 tree.a2c, tree.hw, tree.start, tree.end, tree.left, tree.right, tree.cell, tree.rhs0, tree.rhsp,
-                tree.frontier(3), bar, float(bar_margin), k_short, k_wide, CHUNKS, np.full(1, -np.inf))
+                tree.frontier(3), bar, float(bar_margin), k_short, wide, CHUNKS, np.full(1, -np.inf), key_list)
             return out, t
 
         # Seed the bars: spread-out subsamples of growing size, each searched exactly from the bars
@@ -371,7 +372,12 @@ def _search_compiled(
                 float(com[1]), float(radius), float(f_max), float(press), np.ascontiguousarray(pos[best_rows]),
                 k_short, k_wide, 3)
             raise_bars(p_keys[:p_fill], p_rows[:p_fill], p_marg[:p_mfill] if k_wide else np.zeros(0))
-        (keys, krows, kfill, marg, mrows, mfill, badrows, nbad, stats), order = run3(np.arange(c), bar, bar_margin)
+        # The key list, then (a cheaper, geometric walk) the margin list.
+        (keys, krows, kfill, _, _, _, badrows, nbad, stats), order = run3(np.arange(c), bar, bar_margin, wide=0)
+        if k_wide:
+            (_, _, _, marg, mrows, mfill, *_), _ = run3(np.arange(c), bar, bar_margin, key_list=False)
+        else:
+            marg, mrows, mfill = np.zeros((CHUNKS, 0)), np.zeros((CHUNKS, 0, 3), np.int64), np.zeros(CHUNKS, np.int64)
         n_hull = n_hold = None
         evaluated = int(stats[:, 3].sum())
     if np.any(nbad > kernels.BAD_CAP):
