@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import platform
 import resource
 import statistics
@@ -82,6 +84,9 @@ def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid
         "counts": counts,
         "configurations": searches,
         "thinned": {n: s.thinned_to for n, s in result.searches.items()},
+        "method": {n: s.method for n, s in result.searches.items()},
+        "evaluated": {n: s.n_evaluated for n, s in result.searches.items()},
+        "best": {n: [s.worst_threshold, s.margin] for n, s in result.searches.items()},
         "chosen_n": result.chosen_n,
         "peak_mb": _peak_mb(),
     }
@@ -182,22 +187,42 @@ def _synthetic_candidates(c: int, seed: int = 0):
     return cand, com, build_loads(1.19, com, screws)
 
 
-def case_search(c: int, budget: int, brute: bool) -> dict[str, Any]:
-    """The n = 3 search on c synthetic candidates; optionally the itertools brute force too."""
+def case_search(c: int, baseline: str) -> dict[str, Any]:
+    """The exact n = 3 search on c synthetic candidates, and optionally a baseline on the same set:
+    "numpy" (vacfix's exhaustive numpy scan, every configuration scored) or "itertools" (one at a time)."""
     from vacfix.search import brute_force_best, search_best
 
     cand, com, loads = _synthetic_candidates(c)
     t = time.perf_counter()
-    res = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, budget=budget)
+    res = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, budget=10**12)
     t_fast = time.perf_counter() - t
-    out: dict[str, Any] = {"candidates": c, "configurations": res.n_configurations, "search_s": t_fast,
-                           "thinned_to": res.thinned_to, "peak_mb": _peak_mb(), "config": res.config.tolist() if res.config is not None else None}
-    if brute:
+    out: dict[str, Any] = {"candidates": c, "configurations": res.n_configurations, "search_s": t_fast, "method": res.method,
+                           "evaluated": res.n_evaluated, "peak_mb": _peak_mb(), "config": res.config.tolist() if res.config is not None else None}
+    if baseline:
         t = time.perf_counter()
-        best, _ = brute_force_best(cand, 3, com, loads, 8.7, 5.7, 18.0)
-        out["brute_s"] = time.perf_counter() - t
-        out["brute_equal"] = bool(best is not None and res.config is not None and list(best) == list(res.config))
+        if baseline == "itertools":
+            best, _ = brute_force_best(cand, 3, com, loads, 8.7, 5.7, 18.0)
+        else:
+            best = search_best(cand, 3, com, loads, 8.7, 5.7, 18.0, budget=10**12, compiled=False).config
+        out["baseline"] = baseline
+        out["baseline_s"] = time.perf_counter() - t
+        out["equal"] = bool(best is not None and res.config is not None and list(best) == list(res.config))
     return out
+
+
+def case_compile() -> dict[str, Any]:
+    """First use after installing: numba compiles the kernels (an empty cache directory)."""
+    import tempfile
+
+    code = ("import sys, time; sys.path.insert(0, 'benchmarks'); from run import _synthetic_candidates;"
+            "from vacfix.search import search_best; cand, com, loads = _synthetic_candidates(400);"
+            "t = time.perf_counter(); [search_best(cand, n, com, loads, 8.7, 5.7, 18.0, shortlist=2) for n in (2, 3)];"
+            "print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
+        first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, env=env)
+        again = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, env=env)
+    return {"first_s": float(first.stdout.strip().splitlines()[-1]), "cached_s": float(again.stdout.strip().splitlines()[-1])}
 
 
 def case_big_mesh(subdivisions: int, grid: float, budget: int) -> dict[str, Any]:
@@ -237,6 +262,7 @@ CASES = {
     "search": case_search,
     "big": case_big_mesh,
     "cli": case_cli,
+    "compile": case_compile,
 }
 
 
@@ -296,6 +322,7 @@ def main() -> int:
     lines += header() + [""]
 
     print("pipeline (example, paper settings) ...", flush=True)
+    run_case("pipeline", 1, **example, grid=2.0, model="area", budget=4_000_000)  # warm numba's cache first
     point = run_case("pipeline", reps, **example, grid=2.0, model="point", budget=4_000_000)
     area = run_case("pipeline", reps, **example, grid=2.0, model="area", budget=4_000_000)
     results["pipeline_point"], results["pipeline_area"] = point, area
@@ -311,8 +338,9 @@ def main() -> int:
     lines.append(f"| peak memory [MB] | {med(point, 'peak_mb'):.0f} | {med(area, 'peak_mb'):.0f} |")
     c = point[0]
     lines += ["", f"Points per stage: {', '.join(f'{k} {v:,}' for k, v in c['counts'].items())}. "
-              f"Configurations scored: {', '.join(f'{n}P {v:,}' for n, v in c['configurations'].items())} "
-              f"(3P candidates thinned to {c['thinned'].get('3') or c['thinned'].get(3)} by the default budget of 4,000,000). "
+              f"Configurations: {', '.join(f'{n}P {v:,}' for n, v in c['configurations'].items())}. "
+              f"Search method: {', '.join(f'{n}P {m}' for n, m in c['method'].items())}; 3P triples evaluated exactly: "
+              f"{c['evaluated'].get('3') or 0:,}; best worst-screw threshold {', '.join(f'{n}P {v[0]:.1f} N' for n, v in c['best'].items())}. "
               f"Ray grid: {c['rays']:,} rays, {c['hits']:,} hits in {c['ray_grid_s'] * 1000:.1f} ms "
               f"({c['rays'] / c['ray_grid_s'] / 1e6:.2f} M rays/s). Area / point: {med(area, 'plan_s') / med(point, 'plan_s'):.1f}x.", ""]
 
@@ -352,19 +380,28 @@ def main() -> int:
 
     print("search scaling ...", flush=True)
     sizes = [250, 500, 1000, 2000] if args.quick else [250, 500, 1000, 2000, 4000]
-    lines += ["## n = 3 search: scaling with the number of candidates (synthetic bowl, 9 screws)", "",
-              "| candidates | configurations scored | thinned to | search [s] | configs/s | brute force [s] | equal to brute force | peak [MB] |",
-              "|---:|---:|---|---:|---:|---:|---|---:|"]
+    lines += ["## n = 3 exact search: scaling with the number of candidates (synthetic bowl, 9 screws)", "",
+              "Every row is exact (branch and bound, no thinning). The baseline scores every configuration: "
+              "itertools one at a time for the smallest sets, vacfix's batched numpy scan up to 500 candidates.", "",
+              "| candidates | configurations | evaluated exactly | search [s] | growth exponent | baseline | baseline [s] | speed-up | equal | peak [MB] |",
+              "|---:|---:|---:|---:|---:|---|---:|---:|---|---:|"]
     srows = []
-    for csize, brute in [(40, True), (80, True)] + [(s, False) for s in sizes]:
-        budget = 10**12 if csize <= 500 else 4_000_000
-        r = run_case("search", 1, c=csize, budget=budget, brute=brute)[0]
+    prev = None
+    for csize in [40, 80] + sizes:
+        baseline = "itertools" if csize <= 80 else ("numpy" if csize <= 500 else "")
+        r = run_case("search", 1, c=csize, baseline=baseline)[0]
         srows.append(r)
-        lines.append(f"| {csize:,} | {r['configurations']:,} | {r['thinned_to'] or 'all'} | {r['search_s']:.2f} | {r['configurations'] / r['search_s'] / 1e6:.2f} M | "
-                     f"{r.get('brute_s', float('nan')):.2f} | {r.get('brute_equal', '')} | {r['peak_mb']:.0f} |")
+        growth = f"{math.log(r['search_s'] / prev[1]) / math.log(csize / prev[0]):.2f}" if prev and csize >= 500 else ""
+        prev = (csize, r["search_s"])
+        base = (f"{r['baseline']} | {r['baseline_s']:.2f} | {r['baseline_s'] / r['search_s']:.0f}x | {r['equal']}"
+                if baseline else " | | | ")
+        lines.append(f"| {csize:,} | {r['configurations']:,} | {r['evaluated']:,} | {r['search_s']:.2f} | {growth} | {base} | {r['peak_mb']:.0f} |")
     results["search"] = srows
-    lines += ["", "Up to 500 candidates the search is exhaustive (budget lifted); beyond, the default budget of 4,000,000",
-              "configurations thins the candidates to a coarser sub-grid, and the result is exact over that sub-grid only.", ""]
+    comp = run_case("compile", 1)[0]
+    results["compile"] = comp
+    lines += ["", "Growth exponent: log(time ratio) / log(size ratio) against the row above (3 would be cubic).",
+              f"First use after installing compiles the kernels: {comp['first_s']:.1f} s for a small 2- and 3-module search "
+              f"({comp['cached_s']:.2f} s once numba's cache holds them).", ""]
 
     print("grid and mesh scaling ...", flush=True)
     lines += ["## Scaling: grid and mesh size", "", "| case | faces | grid [mm] | P0 | P4 | total [s] | peak [MB] |", "|---|---:|---:|---:|---:|---:|---:|"]
@@ -379,6 +416,20 @@ def main() -> int:
         lines.append(f"| example subdivided x{4 ** sub} | {r['faces']:,} | 1 | {r['P0']:,} | {r['P4']:,} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
     results["scaling"] = grows
     lines.append("")
+    big = next((r for r in grows if r["faces"] > 500_000 and r["grid"] == 1.0), None)
+    s2000 = next((r for r in srows if r["candidates"] == 2000), None)
+    lines += ["## Targets", "", "| target | measured | met |", "|---|---|---|",
+              f"| example plan, mesh loaded → plan selected, point model < 1 s | {med(point, 'plan_s'):.2f} s | {'yes' if med(point, 'plan_s') < 1 else 'no'} |",
+              f"| whole CLI run without figures < 3 s | {med(cli, 'wall_s'):.2f} s | {'yes' if med(cli, 'wall_s') < 3 else 'no'} |",
+              f"| vertical rays at least as fast as trimesh + Embree | {min(med(r['runs'], 'baseline_s') / med(r['runs'], 'ours_s') for r in ray_rows):.1f}x or better | "
+              f"{'yes' if all(med(r['runs'], 'baseline_s') >= med(r['runs'], 'ours_s') for r in ray_rows) else 'no'} |"]
+    if s2000:
+        lines.append(f"| exact n = 3 search over 2,000 candidates < 5 s | {s2000['search_s']:.2f} s | {'yes' if s2000['search_s'] < 5 else 'no'} |")
+    if big:
+        lines.append(f"| {big['faces']:,} faces at 1 mm < 10 s, < 2 GB | {big['total_s']:.1f} s, {big['peak_mb']:.0f} MB | "
+                     f"{'yes' if big['total_s'] < 10 and big['peak_mb'] < 2048 else 'no'} |")
+    lines += [f"| area model within 5x of the point model | {med(area, 'plan_s') / med(point, 'plan_s'):.1f}x | "
+              f"{'yes' if med(area, 'plan_s') < 5 * med(point, 'plan_s') else 'no'} |", ""]
     (REPO / "docs" / "benchmarks.md").write_text("\n".join(lines))
     (REPO / "benchmarks" / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     print("\n".join(lines))
