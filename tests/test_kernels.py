@@ -189,3 +189,12 @@ def test_without_numba_the_numpy_search_runs():
     assert method == "exhaustive"
     cand, com, loads = scene(1, 30)
     assert json.loads(config) == search_best(cand, 3, com, loads, R, F_MAX, PRESS).config.tolist()
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_long_shortlists_match_on_varied_scenes(seed):
+    # A long key list keeps the bar low and exercises the interval bounds on many nodes; these
+    # scenes catch an unsound bound on contacts i and j (their c(v) interval shrunk to 0.3 of its width).
+    tilt = [0.05, 0.3, 0.8][seed % 3]
+    cand, com, loads = scene(1000 + seed, 70, tilt=tilt, torque=seed % 2 == 0, sideways=seed % 4 == 1)
+    assert_same_search(cand, com, loads, 3, shortlist=15)
