@@ -130,6 +130,42 @@ def test_seeded_search_equals_exhaustive():
     assert res.n_evaluated is not None and res.n_evaluated < res.n_configurations / 20
 
 
+@pytest.mark.parametrize("batch", [1, 37, 10**9])
+def test_batched_walk_equals_exhaustive(monkeypatch, batch):
+    # The walk runs in batches of first indices, the bars rising between them; any batch size
+    # (one pair per batch, a few, or all at once) must give the exhaustive optimum and shortlists.
+    import vacfix.search as search_module
+
+    monkeypatch.setattr(search_module, "BATCH_PAIRS", batch)
+    for cand, com, loads in (scene(31, 70), scene(33, 64, flat=True)):  # the flat grid: many exact ties
+        assert_same_search(cand, com, loads, 3, shortlist=5)
+
+
+def test_long_walks_report_progress(monkeypatch):
+    import vacfix.search as search_module
+
+    monkeypatch.setattr(search_module, "BATCH_PAIRS", 50)
+    monkeypatch.setattr(search_module, "PROGRESS_EVERY_S", 0.0)
+    cand, com, loads = scene(32, 60)
+    lines: list[str] = []
+    res = search_best(cand, 3, com, loads, R, F_MAX, PRESS, shortlist=3, progress=lines.append)
+    walked = [m for m in lines if "of the pairs walked" in m]
+    assert len(walked) >= 10 and any("margin list" in m for m in walked)
+    done = [int(m.split("%")[0].split()[-1]) for m in walked if "margin list" not in m]
+    assert done == sorted(done) and 0 < done[0] and done[-1] < 100
+    assert res.config is not None
+
+
+def test_batches_cover_every_first_index_once():
+    from vacfix.search import _batches, _pairs_before
+
+    for c in (1, 2, 3, 50, 2554, 10_000):
+        b = _batches(c)
+        assert b[0] == 0 and b[-1] == c and np.all(np.diff(b) > 0)
+        total = sum(_pairs_before(c, int(b[k + 1])) - _pairs_before(c, int(b[k])) for k in range(len(b) - 1))
+        assert total == c * (c - 1) // 2
+
+
 def test_collinear_candidates_go_to_numpy():
     # Contacts in a row with vertical normals: every triple is singular and takes numpy's SVD path.
     xy = np.column_stack([np.linspace(0, 150, 24), np.full(24, 50.0)])

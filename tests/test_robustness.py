@@ -93,6 +93,29 @@ def test_interrupted_run_keeps_previous_folder_and_no_litter(tmp_path, sig):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
 
 
+def test_interrupt_during_the_long_search_is_prompt(tmp_path):
+    # The full 3-module search on the example runs for seconds in compiled code; it walks in
+    # batches, so it reports progress and an interrupt takes effect at the next batch.
+    out = tmp_path / "demo"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--model", "point", "--no-report"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "of the pairs walked" in line:
+            break
+    assert any("of the pairs walked" in ln for ln in seen), "".join(seen)
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=120)
+    assert proc.returncode == 130, rest
+    assert "interrupted; nothing was written" in rest and "Traceback" not in rest
+    assert "of the pairs walked" not in rest  # stopped at the next batch, not at the end of the walk
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def _plan_bytes(tmp: Path, env_extra: dict[str, str], name: str, extra: list[str] | None = None) -> str:
     out = tmp / name
     env = dict(os.environ, **env_extra)

@@ -411,7 +411,7 @@ def _bar(keys: NDArray[np.float64], kfill: int, k_short: int, seed_key: NDArray[
 def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, cx, cy, r, f_max, press,
             node_mid, node_half, node_ac, node_a2c, node_hw, node_start, node_end, node_left,
             node_right, node_cell, node_rhs0, node_rhsp, frontier,
-            seed_key, seed_margin, k_short, k_wide, n_chunks, shared_w, key_list):  # type: ignore[no-untyped-def]
+            seed_key, seed_margin, k_short, k_wide, n_chunks, shared_w, key_list, i_lo, i_hi):  # type: ignore[no-untyped-def]
     """The best K triples by key and by margin, per chunk of first indices, with pruning.
 
     Arrays are in tree order: node k holds points node_start[k]:node_end[k], lies in the
@@ -426,7 +426,9 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
     Returns per chunk the two ranked
     lists and their fills, the ill-conditioned triples met (at most BAD_CAP per chunk are
     kept; the count is exact), and counters (pairs walked, nodes visited, points tested,
-    triples evaluated).
+    triples evaluated). Only first indices i_lo <= i < i_hi are walked (tree order): the
+    caller walks a long search in batches, between which it reports progress, can be
+    interrupted, and raises the bars.
     """
     c = a.shape[0]
     s_n = b0.shape[0]
@@ -468,7 +470,7 @@ def search3(a, a2, rhs0, rhsp, xy, cells, orig, by_distance, footprint, b0, bp, 
         rhs_w = np.empty((c, s_n))
         node_w = np.empty((n_nodes, s_n))
         w_cached = np.nan
-        for i in range(ch, c, n_chunks):
+        for i in range(ch + max(0, (i_lo - ch + n_chunks - 1) // n_chunks) * n_chunks, min(i_hi, c), n_chunks):
             n_front = 0
             for j in range(i + 1, c):
                 if not _compatible(i, j, cells, xy, by_distance, footprint):

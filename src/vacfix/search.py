@@ -18,6 +18,7 @@ thinned to a coarser sub-grid first, and the plan says so.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -296,6 +297,29 @@ def _lists(values: NDArray[np.float64], rows: NDArray[np.int64], fill: NDArray[n
 
 CHUNKS = 64
 """Chunks of first indices the kernels split the work into (spread over the cores)."""
+BATCH_PAIRS = 200_000
+"""Candidate pairs per call of the 3-module kernel (about a second's walk): between calls
+the search reports progress and acts on interrupts."""
+SEED_STARTS = 16
+"""Best triples of the seeding subsamples that are polished into the starting bar."""
+PROGRESS_EVERY_S = 2.0
+"""Least time between two progress lines of one search."""
+
+
+def _pairs_before(c: int, i: int) -> int:
+    """Pairs (i', j), i' < j < c, whose first index i' is below i."""
+    return i * (c - 1) - i * (i - 1) // 2
+
+
+def _batches(c: int) -> NDArray[np.int64]:
+    """Bounds of runs of first indices holding about BATCH_PAIRS pairs each."""
+    total = _pairs_before(c, c)
+    n_b = max(1, min(64, -(-total // BATCH_PAIRS)))
+    targets = np.arange(1, n_b) * (total / n_b)
+    first = np.arange(c + 1)
+    cum = first * (c - 1) - first * (first - 1) // 2
+    inner = np.searchsorted(cum, targets)
+    return np.unique(np.concatenate([[0], inner, [c]])).astype(np.int64)
 
 
 def _search_compiled(
@@ -328,16 +352,23 @@ def _search_compiled(
         a2 = (cols**2).sum(axis=1)
         rhs0, rhsp = cols @ b0.T, cols @ bp.T
 
-        def run3(sel: NDArray[np.int64], bar: NDArray[np.float64], bar_margin: float, key_list: bool = True,
-                 wide: int = k_wide):  # type: ignore[no-untyped-def]
-            """search3 over the candidates sel (in the order of their own tree) from the given bars."""
+        def tree_of(sel: NDArray[np.int64]) -> tuple[kernels.Tree, NDArray[np.int64]]:
             tree = kernels.Tree(xy[sel], cols[sel], cells[sel], b0, bp)
-            t = sel[tree.order]
+            return tree, sel[tree.order]
+
+        def run3(sel: NDArray[np.int64], bar: NDArray[np.float64], bar_margin: float, key_list: bool = True,
+                 wide: int = k_wide, built: tuple[kernels.Tree, NDArray[np.int64]] | None = None,
+                 i_range: tuple[int, int] | None = None, k: int = k_short):  # type: ignore[no-untyped-def]
+            """search3 over the candidates sel (in the order of their own tree) from the given bars,
+            for first indices in i_range (tree order; default all)."""
+            tree, t = built or tree_of(sel)
+            lo, hi = i_range or (0, t.size)
             out = kernels.search3(
                 cols[t], a2[t], rhs0[t], rhsp[t], np.ascontiguousarray(xy[t]), cells[t], t, *geometry, b0, bp,
                 float(com[0]), float(com[1]), float(radius), float(f_max), float(press), tree.mid, tree.half, tree.ac,
                 tree.a2c, tree.hw, tree.start, tree.end, tree.left, tree.right, tree.cell, tree.rhs0, tree.rhsp,
-                tree.frontier(3), bar, float(bar_margin), k_short, wide, CHUNKS, np.full(1, -np.inf), key_list)
+                tree.frontier(3), bar, float(bar_margin), k, wide, CHUNKS, np.full(1, -np.inf), key_list,
+                int(lo), int(hi))
             return out, t
 
         # Seed the bars: spread-out subsamples of growing size, each searched exactly from the bars
@@ -346,13 +377,15 @@ def _search_compiled(
         bar, bar_margin = np.full(3, -np.inf), -np.inf
         best_rows = np.zeros((0, 3), np.int64)
 
+        k_seed = max(k_short, SEED_STARTS)
+
         def raise_bars(keys_l: NDArray[np.float64], rows_l: NDArray[np.int64], margins: NDArray[np.float64]) -> None:
             nonlocal bar, bar_margin, best_rows
-            rows_l, keys_l = _rank(rows_l, keys_l, k_short)
+            rows_l, keys_l = _rank(rows_l, keys_l, k_seed)
             if rows_l.shape[0]:
                 best_rows = rows_l
-            if rows_l.shape[0] >= k_short and tuple(keys_l[-1]) > tuple(bar):
-                bar = keys_l[-1].copy()
+            if rows_l.shape[0] >= k_short and tuple(keys_l[k_short - 1]) > tuple(bar):
+                bar = keys_l[k_short - 1].copy()
             if k_wide and margins.size >= k_wide:
                 bar_margin = max(bar_margin, float(np.sort(margins)[::-1][k_wide - 1]))
 
@@ -360,7 +393,7 @@ def _search_compiled(
             size = 120
             while size * 3 <= c:
                 (s_keys, s_rows, s_kfill, s_marg, _, s_mfill, *_), _ = run3(
-                    np.linspace(0, c - 1, size).round().astype(np.int64), bar, bar_margin)
+                    np.linspace(0, c - 1, size).round().astype(np.int64), bar, bar_margin, k=k_seed)
                 keys_l, rows_l = _lists(s_keys, s_rows, s_kfill)
                 raise_bars(keys_l, rows_l, np.concatenate([s_marg[ch, : int(s_mfill[ch])] for ch in range(CHUNKS)]))
                 size *= 3
@@ -370,23 +403,60 @@ def _search_compiled(
             p_keys, p_rows, p_fill, p_marg, _, p_mfill = kernels.polish3(
                 cols[t_all], np.ascontiguousarray(xy[t_all]), cells[t_all], t_all, *geometry, b0, bp, float(com[0]),
                 float(com[1]), float(radius), float(f_max), float(press), np.ascontiguousarray(pos[best_rows]),
-                k_short, k_wide, 3)
+                k_seed, k_wide, 3)
             raise_bars(p_keys[:p_fill], p_rows[:p_fill], p_marg[:p_mfill] if k_wide else np.zeros(0))
-        # The key list, then (a cheaper, geometric walk) the margin list.
-        (keys, krows, kfill, _, _, _, badrows, nbad, stats), order = run3(np.arange(c), bar, bar_margin, wide=0)
-        if k_wide:
-            (_, _, _, marg, mrows, mfill, *_), _ = run3(np.arange(c), bar, bar_margin, key_list=False)
-        else:
-            marg, mrows, mfill = np.zeros((CHUNKS, 0)), np.zeros((CHUNKS, 0, 3), np.int64), np.zeros(CHUNKS, np.int64)
+        # The key list, then (a cheaper, geometric walk) the margin list, each in batches of first
+        # indices: between batches the bars rise to the best found so far, progress is reported,
+        # and an interrupt (Ctrl-C, SIGTERM) is acted on.
+        built = tree_of(np.arange(c))
+        order = built[1]
+        bounds = _batches(c)
+        clock = time.perf_counter()
+        last = clock
+        k_keys, k_rows = np.zeros((0, 3)), np.zeros((0, 3), np.int64)
+        bad_parts: list[NDArray[np.int64]] = []
+        stats = np.zeros(4, np.int64)
+        walks = [True, False] if k_wide else [True]
+        m_vals, m_rows = np.zeros(0), np.zeros((0, 3), np.int64)
+        for key_list in walks:
+            for b in range(len(bounds) - 1):
+                out, _ = run3(order, bar, bar_margin, key_list=key_list, wide=0 if key_list else k_wide, built=built,
+                              i_range=(int(bounds[b]), int(bounds[b + 1])))
+                keys, krows, kfill, marg, mrows, mfill, badrows, nbad, b_stats = out
+                if key_list:
+                    if np.any(nbad > kernels.BAD_CAP):
+                        say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
+                        return None
+                    stats += b_stats.sum(axis=0)
+                    bad_parts += [order[badrows[ch, : int(nbad[ch])]] for ch in range(CHUNKS)]
+                    got_k, got_r = _lists(keys, krows, kfill)
+                    k_rows, k_keys = _rank(np.concatenate([k_rows, got_r]), np.concatenate([k_keys, got_k]), k_short)
+                    raise_bars(k_keys, k_rows, np.zeros(0))
+                else:
+                    got_m, got_r = _lists(marg, mrows, mfill)
+                    m_rows, w_keys = _rank(np.concatenate([m_rows, got_r]),
+                                           np.column_stack([np.zeros((m_vals.size + got_m.size, 2)),
+                                                            np.concatenate([m_vals, got_m])]), k_wide)
+                    m_vals = w_keys[:, 2].copy()
+                    raise_bars(np.zeros((0, 3)), np.zeros((0, 3), np.int64), m_vals)
+                now = time.perf_counter()
+                if now - last >= PROGRESS_EVERY_S and b + 2 < len(bounds):
+                    done = _pairs_before(c, int(bounds[b + 1])) / max(_pairs_before(c, c), 1)
+                    bar_txt = f"; best worst-screw threshold so far {bar[1]:.1f} N" if key_list and np.isfinite(bar[1]) else ""
+                    say(f"3 modules: {'' if key_list else 'margin list: '}{done:.0%} of the pairs walked in "
+                        f"{now - clock:.1f} s{bar_txt}")
+                    last = now
         n_hull = n_hold = None
-        evaluated = int(stats[:, 3].sum())
-    if np.any(nbad > kernels.BAD_CAP):
-        say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
-        return None
-    k_keys, k_rows = _lists(keys, krows, kfill)
-    m_vals, m_rows = _lists(marg, mrows, mfill)
+        evaluated = int(stats[3])
+        bad = np.concatenate(bad_parts).reshape(-1, n) if bad_parts else np.zeros((0, n), np.int64)
+    if n == 2:
+        if np.any(nbad > kernels.BAD_CAP):
+            say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
+            return None
+        k_keys, k_rows = _lists(keys, krows, kfill)
+        m_vals, m_rows = _lists(marg, mrows, mfill)
+        bad = np.concatenate([order[badrows[ch, : int(nbad[ch])]] for ch in range(CHUNKS)]).reshape(-1, n)
     # Ill-conditioned configurations: numpy's SVD path, as the exhaustive search does.
-    bad = np.concatenate([order[badrows[ch, : int(nbad[ch])]] for ch in range(CHUNKS)]).reshape(-1, n)
     if bad.shape[0]:
         keep, holds, worst, margin = _score_block(bad, cand, com, loads, radius, f_max, press, "disks")
         k_rows = np.concatenate([k_rows, bad[keep]])
