@@ -72,6 +72,7 @@ def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid
     t_rays = time.perf_counter() - t2
     counts = result.record.counts()
     searches = {n: s.n_configurations for n, s in result.searches.items()}
+    spike = _neighbour_thresholds(result, part, screws) if model == "point" else None
     del np, find_candidates
     return {
         "faces": int(len(part.mesh.faces)),
@@ -88,8 +89,38 @@ def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid
         "evaluated": {n: s.n_evaluated for n, s in result.searches.items()},
         "best": {n: [s.worst_threshold, s.margin] for n, s in result.searches.items()},
         "chosen_n": result.chosen_n,
+        "neighbour_thresholds_3": spike,
         "peak_mb": _peak_mb(),
     }
+
+
+def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> list[float] | None:
+    """Worst-screw thresholds of the triples one grid step from the 3-module optimum: each
+    contact swapped for each of its k nearest candidates in XY (how isolated the optimum is)."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    from vacfix.configurations import cell_of
+    from vacfix.screws import load_screws
+    from vacfix.search import Candidates, _score_block
+    from vacfix.statics import build_loads
+
+    s3 = result.searches.get(3)
+    if s3 is None or s3.config is None:
+        return None
+    idx = result.record.candidate_index
+    pts, nrm = result.record.points[idx], result.record.normals[idx]
+    cand = Candidates(pts, nrm, cell_of(pts[:, :2], part.bounds[0][:2], 60 / np.sqrt(2)), idx)
+    loads = build_loads(part.mass_kg, part.com, tuple(load_screws(screws).screws))
+    near = cKDTree(pts[:, :2])
+    rows = []
+    for pos, contact in enumerate(s3.config):
+        for q in near.query(pts[contact, :2], k + 1)[1][1:]:
+            row = s3.config.copy()
+            row[pos] = q
+            rows.append(row)
+    keep, _, worst, _ = _score_block(np.array(rows), cand, part.com, loads, 8.7, 5.7, 18.0, "disks")
+    return [float(w) for w in worst]
 
 
 def case_rays_baseline(mesh: str, units: str, up: str, grid: float) -> dict[str, Any]:
@@ -239,10 +270,15 @@ def case_big_mesh(subdivisions: int, grid: float, budget: int) -> dict[str, Any]
         mesh = mesh.subdivide()
     t = time.perf_counter()
     part = load_mesh(mesh, mass_kg=CASING_MASS_KG)
-    result = plan(part, CASING_SCREWS, config=Config(grid_mm=grid, model="point"), search_budget=budget)
+    marks: list[tuple[str, float]] = []
+    result = plan(part, CASING_SCREWS, config=Config(grid_mm=grid, model="point"), search_budget=budget,
+                  progress=lambda m: marks.append((m, time.perf_counter())))
     dt = time.perf_counter() - t
-    return {"faces": int(len(mesh.faces)), "grid": grid, "total_s": dt, "P0": result.record.counts()["P0"],
-            "P4": result.record.counts()["P4"], "peak_mb": _peak_mb()}
+    t_search = next((tm for m, tm in marks if m.startswith("step 4: searching")), t + dt)
+    s3 = result.searches.get(3)
+    return {"faces": int(len(mesh.faces)), "grid": grid, "total_s": dt, "steps_s": t_search - t, "search_s": t + dt - t_search,
+            "P0": result.record.counts()["P0"], "P4": result.record.counts()["P4"], "peak_mb": _peak_mb(),
+            "searched_3": None if s3 is None else (s3.thinned_to or result.record.counts()["P4"])}
 
 
 def case_cli(no_report: bool) -> dict[str, Any]:
@@ -255,7 +291,23 @@ def case_cli(no_report: bool) -> dict[str, Any]:
     return {"wall_s": time.perf_counter() - t, "exit": proc.returncode}
 
 
+def case_calibrate() -> dict[str, Any]:
+    """A fixed workload (numpy SVDs of 30,000 random 50 x 3 blocks, one at a time, best of 3):
+    timed at the start and the end of a run, it tells how fast the shared machine was."""
+    import numpy as np
+
+    blocks = np.random.default_rng(0).normal(size=(30000, 50, 3))
+    best = np.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        for b in blocks:
+            np.linalg.svd(b - b.mean(axis=0), full_matrices=False)
+        best = min(best, time.perf_counter() - t)
+    return {"s": best}
+
+
 CASES = {
+    "calibrate": case_calibrate,
     "pipeline": case_pipeline,
     "rays": case_rays_baseline,
     "normals": case_normals_baseline,
@@ -276,6 +328,11 @@ def run_case(name: str, repeats: int, **kw: Any) -> list[dict[str, Any]]:
             raise RuntimeError(f"case {name} {kw} failed:\n{proc.stderr[-2000:]}")
         out.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     return out
+
+
+def _scaling_row(name: str, r: dict[str, Any]) -> str:
+    return (f"| {name} | {r['faces']:,} | {r['grid']:g} | {r['P0']:,} | {r['P4']:,} | {r['searched_3']:,} | {r['steps_s']:.2f} | "
+            f"{r['search_s']:.2f} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
 
 
 def med(rows: list[dict[str, Any]], key: str) -> float:
@@ -319,7 +376,10 @@ def main() -> int:
     example = dict(mesh=str(CASING_MESH), units="mm", up="+Z", mass=CASING_MASS_KG, screws=str(CASING_SCREWS))
     results: dict[str, Any] = {}
     lines = ["# Benchmarks", "", "Produced by `python benchmarks/run.py` (the numbers below are from one run on this project's", "2-core machine; ratios are against baselines measured in the same run).", ""]
-    lines += header() + [""]
+    lines += header()
+    cal_start = run_case("calibrate", 1)[0]["s"]
+    lines += ["- machine speed: a fixed workload (30,000 small SVDs, best of 3) took CALIBRATION; shared machines vary "
+              "by up to 2x between runs, so compare the ratio columns, not absolute times, across runs", ""]
 
     print("pipeline (example, paper settings) ...", flush=True)
     run_case("pipeline", 1, **example, grid=2.0, model="area", budget=4_000_000)  # warm numba's cache first
@@ -343,6 +403,15 @@ def main() -> int:
               f"{c['evaluated'].get('3') or 0:,}; best worst-screw threshold {', '.join(f'{n}P {v[0]:.1f} N' for n, v in c['best'].items())}. "
               f"Ray grid: {c['rays']:,} rays, {c['hits']:,} hits in {c['ray_grid_s'] * 1000:.1f} ms "
               f"({c['rays'] / c['ray_grid_s'] / 1e6:.2f} M rays/s). Area / point: {med(area, 'plan_s') / med(point, 'plan_s'):.1f}x.", ""]
+    nb = c.get("neighbour_thresholds_3")
+    if nb:
+        t3 = statistics.median(r["stages"].get("3 modules", 0.0) for r in point)
+        lines += [f"What bounds the plan time: the exact 3-module search, {t3:.1f} s of {med(point, 'plan_s'):.1f} s. Its optimum "
+                  f"(worst-screw threshold {c['best']['3'][0]:.1f} N) is an isolated spike of the least-squares model: the "
+                  f"{len(nb)} triples one grid step away (each contact swapped for one of its 8 nearest candidates) reach only "
+                  f"{min(nb):.1f}-{max(nb):.1f} N (median {statistics.median(nb):.1f} N). No seed finds such a needle, so the "
+                  "branch and bound walks about half of the pairs against a far lower bar before it meets it; "
+                  "every pair costs a walk of a few hundred tree nodes.", ""]
 
     print("CLI ...", flush=True)
     cli = run_case("cli", reps, no_report=True)
@@ -404,16 +473,20 @@ def main() -> int:
               f"({comp['cached_s']:.2f} s once numba's cache holds them).", ""]
 
     print("grid and mesh scaling ...", flush=True)
-    lines += ["## Scaling: grid and mesh size", "", "| case | faces | grid [mm] | P0 | P4 | total [s] | peak [MB] |", "|---|---:|---:|---:|---:|---:|---:|"]
+    lines += ["## Scaling: grid and mesh size", "",
+              "Search budget 4,000,000 candidate pairs (the default): above about 2,800 candidates the 3-module search runs "
+              "exactly over a sub-grid, and the plan says so.", "",
+              "| case | faces | grid [mm] | P0 | P4 | 3P searched over | steps 1-3 [s] | search [s] | total [s] | peak [MB] |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     grows = []
     for grid in ([2.0, 1.0] if args.quick else [2.0, 1.0, 0.5]):
         r = run_case("big", 1, subdivisions=0, grid=grid, budget=4_000_000)[0]
         grows.append(r)
-        lines.append(f"| example | {r['faces']:,} | {grid:g} | {r['P0']:,} | {r['P4']:,} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
+        lines.append(_scaling_row("example", r))
     for sub in ([1] if args.quick else [1, 2, 3]):
         r = run_case("big", 1, subdivisions=sub, grid=1.0, budget=4_000_000)[0]
         grows.append(r)
-        lines.append(f"| example subdivided x{4 ** sub} | {r['faces']:,} | 1 | {r['P0']:,} | {r['P4']:,} | {r['total_s']:.2f} | {r['peak_mb']:.0f} |")
+        lines.append(_scaling_row(f"example subdivided x{4 ** sub}", r))
     results["scaling"] = grows
     lines.append("")
     big = next((r for r in grows if r["faces"] > 500_000 and r["grid"] == 1.0), None)
@@ -430,6 +503,9 @@ def main() -> int:
                      f"{'yes' if big['total_s'] < 10 and big['peak_mb'] < 2048 else 'no'} |")
     lines += [f"| area model within 5x of the point model | {med(area, 'plan_s') / med(point, 'plan_s'):.1f}x | "
               f"{'yes' if med(area, 'plan_s') < 5 * med(point, 'plan_s') else 'no'} |", ""]
+    cal_end = run_case("calibrate", 1)[0]["s"]
+    results["calibration_s"] = {"start": cal_start, "end": cal_end}
+    lines = [ln.replace("CALIBRATION", f"{cal_start:.2f} s at the start of this run and {cal_end:.2f} s at its end") for ln in lines]
     (REPO / "docs" / "benchmarks.md").write_text("\n".join(lines))
     (REPO / "benchmarks" / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     print("\n".join(lines))
