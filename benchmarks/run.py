@@ -100,7 +100,9 @@ def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> li
     import numpy as np
     from scipy.spatial import cKDTree
 
+    from vacfix.config import Config
     from vacfix.configurations import cell_of
+    from vacfix.cups import load_cup
     from vacfix.screws import load_screws
     from vacfix.search import Candidates, _score_block
     from vacfix.statics import build_loads
@@ -110,7 +112,8 @@ def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> li
         return None
     idx = result.record.candidate_index
     pts, nrm = result.record.points[idx], result.record.normals[idx]
-    cand = Candidates(pts, nrm, cell_of(pts[:, :2], part.bounds[0][:2], 60 / np.sqrt(2)), idx)
+    cfg, cup = Config(), load_cup("sgb10")  # the paper's settings, as the pipeline case runs
+    cand = Candidates(pts, nrm, cell_of(pts[:, :2], part.bounds[0][:2], cfg.cell_side_mm), idx)
     loads = build_loads(part.mass_kg, part.com, tuple(load_screws(screws).screws))
     near = cKDTree(pts[:, :2])
     rows = []
@@ -119,7 +122,7 @@ def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> li
             row = s3.config.copy()
             row[pos] = q
             rows.append(row)
-    keep, _, worst, _ = _score_block(np.array(rows), cand, part.com, loads, 8.7, 5.7, 18.0, "disks")
+    keep, _, worst, _ = _score_block(np.array(rows), cand, part.com, loads, cup.radius_mm, cup.f_max_n, cfg.press_n, cfg.hull)
     return [float(w) for w in worst]
 
 

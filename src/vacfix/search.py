@@ -286,6 +286,15 @@ def _rank(rows: NDArray[np.int64], keys: NDArray[np.float64], k: int) -> tuple[N
     return rows[keep], keys[keep]
 
 
+def _rank_margin(rows: NDArray[np.int64], margins: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The k widest distinct rows by margin, then by sorted indices (as :func:`_rank`)."""
+    rows, keys = _rank(rows, np.column_stack([np.zeros((margins.size, 2)), margins]), k)
+    return rows, keys[:, 2].copy()
+
+
+_ILL_CONDITIONED = "{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over"
+
+
 def _lists(values: NDArray[np.float64], rows: NDArray[np.int64], fill: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The kernels' per-chunk ranked lists, concatenated."""
     n = rows.shape[-1]
@@ -425,7 +434,7 @@ def _search_compiled(
                 keys, krows, kfill, marg, mrows, mfill, badrows, nbad, b_stats = out
                 if key_list:
                     if np.any(nbad > kernels.BAD_CAP):
-                        say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
+                        say(_ILL_CONDITIONED.format(n=n))
                         return None
                     stats += b_stats.sum(axis=0)
                     bad_parts += [order[badrows[ch, : int(nbad[ch])]] for ch in range(CHUNKS)]
@@ -434,10 +443,7 @@ def _search_compiled(
                     raise_bars(k_keys, k_rows, np.zeros(0))
                 else:
                     got_m, got_r = _lists(marg, mrows, mfill)
-                    m_rows, w_keys = _rank(np.concatenate([m_rows, got_r]),
-                                           np.column_stack([np.zeros((m_vals.size + got_m.size, 2)),
-                                                            np.concatenate([m_vals, got_m])]), k_wide)
-                    m_vals = w_keys[:, 2].copy()
+                    m_rows, m_vals = _rank_margin(np.concatenate([m_rows, got_r]), np.concatenate([m_vals, got_m]), k_wide)
                     raise_bars(np.zeros((0, 3)), np.zeros((0, 3), np.int64), m_vals)
                 now = time.perf_counter()
                 if now - last >= PROGRESS_EVERY_S and b + 2 < len(bounds):
@@ -451,7 +457,7 @@ def _search_compiled(
         bad = np.concatenate(bad_parts).reshape(-1, n) if bad_parts else np.zeros((0, n), np.int64)
     if n == 2:
         if np.any(nbad > kernels.BAD_CAP):
-            say(f"{n} modules: too many ill-conditioned configurations for the compiled search; numpy takes over")
+            say(_ILL_CONDITIONED.format(n=n))
             return None
         k_keys, k_rows = _lists(keys, krows, kfill)
         m_vals, m_rows = _lists(marg, mrows, mfill)
@@ -471,7 +477,7 @@ def _search_compiled(
         return SearchResult(n, None, False, 0.0, -np.inf, total, n_hull, n_hold, None, 1, (), method=method, n_evaluated=evaluated)
     short = None
     if shortlist:
-        w_rows, _ = _rank(m_rows, np.column_stack([np.zeros((m_vals.size, 2)), m_vals]), k_wide)
+        w_rows, _ = _rank_margin(m_rows, m_vals, k_wide)
         both = np.concatenate([k_rows, w_rows])
         _, first = np.unique(both, axis=0, return_index=True)
         short = both[np.sort(first)]
