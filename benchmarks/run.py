@@ -42,9 +42,9 @@ def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid
 
     from vacfix.candidates import find_candidates
     from vacfix.config import Config
-    from vacfix.mesh import load_mesh
+    from vacfix.inputs.mesh import load_mesh
     from vacfix.plan import plan
-    from vacfix.raycast import GridSpec, VerticalRayCaster
+    from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
 
     t0 = time.perf_counter()
     part = load_mesh(mesh, units=units, up=up, mass_kg=mass)
@@ -101,11 +101,11 @@ def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> li
     from scipy.spatial import cKDTree
 
     from vacfix.config import Config
-    from vacfix.configurations import cell_of
-    from vacfix.cups import load_cup
-    from vacfix.screws import load_screws
-    from vacfix.search import Candidates, _score_block
-    from vacfix.statics import build_loads
+    from vacfix.search.constraints import cell_of
+    from vacfix.inputs.cups import load_cup
+    from vacfix.inputs.screws import load_screws
+    from vacfix.search.legacy import Candidates, _score_block
+    from vacfix.models.point import build_loads
 
     s3 = result.searches.get(3)
     if s3 is None or s3.config is None:
@@ -131,8 +131,8 @@ def case_rays_baseline(mesh: str, units: str, up: str, grid: float) -> dict[str,
     import numpy as np
     import trimesh
 
-    from vacfix.mesh import load_mesh
-    from vacfix.raycast import GridSpec, VerticalRayCaster
+    from vacfix.inputs.mesh import load_mesh
+    from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
 
     part = load_mesh(mesh, units=units, up=up, mass_kg=1.0)
     m = part.mesh
@@ -178,8 +178,8 @@ def case_normals_baseline(n_sample: int = 1500) -> dict[str, Any]:
 
     from vacfix.candidates import find_candidates
     from vacfix.examples import CASING_MESH
-    from vacfix.mesh import load_mesh
-    from vacfix.normals import estimate_normals
+    from vacfix.inputs.mesh import load_mesh
+    from vacfix.candidates.normals import estimate_normals
 
     part = load_mesh(CASING_MESH, mass_kg=1.19)
     pts = find_candidates(part).points
@@ -204,10 +204,10 @@ def case_normals_baseline(n_sample: int = 1500) -> dict[str, Any]:
 def _synthetic_candidates(c: int, seed: int = 0):
     import numpy as np
 
-    from vacfix.configurations import cell_of
-    from vacfix.screws import Screw
-    from vacfix.search import Candidates
-    from vacfix.statics import build_loads
+    from vacfix.search.constraints import cell_of
+    from vacfix.inputs.screws import Screw
+    from vacfix.search.legacy import Candidates
+    from vacfix.models.point import build_loads
 
     rng = np.random.default_rng(seed)
     xy = rng.uniform([-100, -60], [100, 60], (c, 2))
@@ -224,7 +224,7 @@ def _synthetic_candidates(c: int, seed: int = 0):
 def case_search(c: int, baseline: str) -> dict[str, Any]:
     """The exact n = 3 search on c synthetic candidates, and optionally a baseline on the same set:
     "numpy" (vacfix's exhaustive numpy scan, every configuration scored) or "itertools" (one at a time)."""
-    from vacfix.search import brute_force_best, search_best
+    from vacfix.search.legacy import brute_force_best, search_best
 
     cand, com, loads = _synthetic_candidates(c)
     t = time.perf_counter()
@@ -249,7 +249,7 @@ def case_compile() -> dict[str, Any]:
     import tempfile
 
     code = ("import sys, time; sys.path.insert(0, 'benchmarks'); from run import _synthetic_candidates;"
-            "from vacfix.search import search_best; cand, com, loads = _synthetic_candidates(400);"
+            "from vacfix.search.legacy import search_best; cand, com, loads = _synthetic_candidates(400);"
             "t = time.perf_counter(); [search_best(cand, n, com, loads, 8.7, 5.7, 18.0, shortlist=2) for n in (2, 3)];"
             "print(time.perf_counter() - t)")
     with tempfile.TemporaryDirectory() as tmp:
@@ -265,7 +265,7 @@ def case_big_mesh(subdivisions: int, grid: float, budget: int) -> dict[str, Any]
 
     from vacfix.config import Config
     from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
-    from vacfix.mesh import load_mesh
+    from vacfix.inputs.mesh import load_mesh
     from vacfix.plan import plan
 
     mesh = trimesh.load(CASING_MESH)

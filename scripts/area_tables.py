@@ -17,7 +17,7 @@ import yaml
 from vacfix.config import Config
 from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
 from vacfix.plan import plan
-from vacfix.screws import Screw, load_screws
+from vacfix.inputs.screws import Screw, load_screws
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"

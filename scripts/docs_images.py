@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
 from browser import find_chromium, open_offline  # noqa: E402
-from vacfix.cli import main as vacfix  # noqa: E402
+from vacfix.cli.main import main as vacfix  # noqa: E402
 
 
 def main() -> int:

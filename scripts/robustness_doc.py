@@ -15,7 +15,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
 from robustness_matrix import ROWS  # noqa: E402
-from vacfix.cli import main as vacfix  # noqa: E402
+from vacfix.cli.main import main as vacfix  # noqa: E402
 
 
 def main() -> int:

@@ -18,11 +18,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from vacfix.cli import main as vacfix  # noqa: E402
-from vacfix.cli import sim_markdown
-from vacfix.planio import load_plan  # noqa: E402
+from vacfix.cli.main import main as vacfix  # noqa: E402
+from vacfix.cli.main import sim_markdown
+from vacfix.io.plan_file import load_plan  # noqa: E402
 from vacfix.report import load_plan_mesh  # noqa: E402
-from vacfix.sim import experiments, simulate_plan  # noqa: E402
+from vacfix.sim.scene import experiments, simulate_plan  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
@@ -39,7 +39,7 @@ def plan_case(tmp: Path, name: str, args: list[str]) -> Path:
 def main() -> int:
     lines = ["# Dynamic check in MuJoCo", "",
              "Each configuration's balloons are simulated in MuJoCo (compliant pads, adhesion = f_max per cup, friction",
-             "mu = 0.5; see `vacfix.sim`): settle, ramp the press at each screw to 18 N, hold; the part holds when it moves",
+             "mu = 0.5; see `vacfix.sim.scene`): settle, ramp the press at each screw to 18 N, hold; the part holds when it moves",
              "less than 1 mm and 1 deg. The MuJoCo threshold is where a longer ramp (40 N/s up to 80 N) first exceeds that.",
              "**These are simulations, not the paper's hardware results.** Regenerate with `python scripts/sim_tables.py`.", ""]
     cases = [("bundled example (casing)", [])]

@@ -13,7 +13,7 @@ import yaml
 
 from vacfix.candidates import find_candidates
 from vacfix.examples import CASING_MASS_KG, CASING_MESH
-from vacfix.mesh import load_mesh
+from vacfix.inputs.mesh import load_mesh
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"

@@ -53,7 +53,7 @@ def load_cases() -> list[dict]:
 @pytest.fixture(scope="session")
 def casing_part():
     from vacfix.examples import CASING_MASS_KG, CASING_MESH
-    from vacfix.mesh import load_mesh
+    from vacfix.inputs.mesh import load_mesh
 
     return load_mesh(CASING_MESH, mass_kg=CASING_MASS_KG)
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from vacfix.area import (
+from vacfix.models.area import (
     AreaParams,
     compliance,
     contact_generators,
@@ -18,8 +18,8 @@ from vacfix.area import (
     screw_wrenches,
 )
 from vacfix.config import G
-from vacfix.screws import Screw
-from vacfix.statics import build_equilibrium, build_loads, solve_point_statics
+from vacfix.inputs.screws import Screw
+from vacfix.models.point import build_equilibrium, build_loads, solve_point_statics
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -150,7 +150,7 @@ def test_area_model_chooses_the_plan_and_both_verdicts_are_kept(casing_part):
     from vacfix.config import Config
     from vacfix.examples import CASING_SCREWS
     from vacfix.plan import plan
-    from vacfix.planio import plan_dict
+    from vacfix.io.plan_file import plan_dict
 
     paper = plan(casing_part, CASING_SCREWS, config=Config(model="point"), search_budget=300_000)
     area = plan(casing_part, CASING_SCREWS, config=Config(model="area", area_shortlist=10), search_budget=300_000)

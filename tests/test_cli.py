@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from conftest import SHARED_MESHES, load_cases
-from vacfix.cli import main
+from vacfix.cli.main import main
 
 CASES = load_cases()
 

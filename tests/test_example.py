@@ -9,8 +9,8 @@ import pytest
 
 from vacfix.config import Config
 from vacfix.examples import CASING_MESH, CASING_SCREWS, casing_features
-from vacfix.record import KEPT, STAGES
-from vacfix.screws import load_screws
+from vacfix.candidates.record import KEPT, STAGES
+from vacfix.inputs.screws import load_screws
 
 F = casing_features()
 R = 8.7

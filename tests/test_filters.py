@@ -8,10 +8,10 @@ import trimesh
 
 from vacfix.candidates import find_candidates
 from vacfix.config import Config
-from vacfix.filters import filter_continuity, filter_seal
-from vacfix.mesh import load_mesh
-from vacfix.raycast import VerticalRayCaster
-from vacfix.record import KEPT, STAGES
+from vacfix.candidates.filters import filter_continuity, filter_seal
+from vacfix.inputs.mesh import load_mesh
+from vacfix.candidates.raycast import VerticalRayCaster
+from vacfix.candidates.record import KEPT, STAGES
 
 
 def dome(radius=50.0):

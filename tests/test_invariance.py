@@ -7,7 +7,7 @@ import pytest
 
 from vacfix.candidates import find_candidates
 from vacfix.examples import CASING_MASS_KG, CASING_MESH
-from vacfix.mesh import load_mesh
+from vacfix.inputs.mesh import load_mesh
 
 
 def rotz(quarter_turns: int) -> np.ndarray:

@@ -15,11 +15,11 @@ import sys
 import numpy as np
 import pytest
 
-from vacfix import kernels
-from vacfix.configurations import cell_of
-from vacfix.screws import Screw
-from vacfix.search import Candidates, _score_block, search_best
-from vacfix.statics import build_loads
+from vacfix.search import legacy_kernels as kernels
+from vacfix.search.constraints import cell_of
+from vacfix.inputs.screws import Screw
+from vacfix.search.legacy import Candidates, _score_block, search_best
+from vacfix.models.point import build_loads
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason=f"numba unavailable: {kernels.WHY_UNAVAILABLE}")
 
@@ -134,7 +134,7 @@ def test_seeded_search_equals_exhaustive():
 def test_batched_walk_equals_exhaustive(monkeypatch, batch):
     # The walk runs in batches of first indices, the bars rising between them; any batch size
     # (one pair per batch, a few, or all at once) must give the exhaustive optimum and shortlists.
-    import vacfix.search as search_module
+    import vacfix.search.legacy as search_module
 
     monkeypatch.setattr(search_module, "BATCH_PAIRS", batch)
     for cand, com, loads in (scene(31, 70), scene(33, 64, flat=True)):  # the flat grid: many exact ties
@@ -142,7 +142,7 @@ def test_batched_walk_equals_exhaustive(monkeypatch, batch):
 
 
 def test_long_walks_report_progress(monkeypatch):
-    import vacfix.search as search_module
+    import vacfix.search.legacy as search_module
 
     monkeypatch.setattr(search_module, "BATCH_PAIRS", 50)
     monkeypatch.setattr(search_module, "PROGRESS_EVERY_S", 0.0)
@@ -157,7 +157,7 @@ def test_long_walks_report_progress(monkeypatch):
 
 
 def test_batches_cover_every_first_index_once():
-    from vacfix.search import _batches, _pairs_before
+    from vacfix.search.legacy import _batches, _pairs_before
 
     for c in (1, 2, 3, 50, 2554, 10_000):
         b = _batches(c)
@@ -211,7 +211,7 @@ def test_without_numba_the_numpy_search_runs():
     code = (
         "import json, sys; sys.path.insert(0, 'tests');"
         "from test_kernels import scene, R, F_MAX, PRESS;"
-        "from vacfix import kernels; from vacfix.search import search_best;"
+        "from vacfix.search import legacy_kernels as kernels; from vacfix.search.legacy import search_best;"
         "assert not kernels.AVAILABLE;"
         "cand, com, loads = scene(1, 30);"
         "r = search_best(cand, 3, com, loads, R, F_MAX, PRESS);"

@@ -8,7 +8,7 @@ import trimesh
 
 from conftest import box_at
 from vacfix.errors import ConfigError, MeshError
-from vacfix.mesh import UP_ROTATIONS, load_mesh, pose_matrix
+from vacfix.inputs.mesh import UP_ROTATIONS, load_mesh, pose_matrix
 
 
 def write_box(tmp_path, name="box.stl", extents=(100, 60, 40)):

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from conftest import SHARED_MESHES, load_cases
-from vacfix.cli import main
+from vacfix.cli.main import main
 from vacfix.config import Config, G
 from vacfix.errors import PlanFileError
 from vacfix.examples import CASING_MASS_KG, CASING_SCREWS
 from vacfix.plan import evaluate_configuration, plan
-from vacfix.planio import SCHEMA_FILE, load_plan, plan_dict
-from vacfix.screws import load_screws
+from vacfix.io.plan_file import SCHEMA_FILE, load_plan, plan_dict
+from vacfix.inputs.screws import load_screws
 
 CASES = load_cases()
 BUDGET = ["--search-budget", "400000"]
@@ -47,8 +47,8 @@ def test_two_point_rows_show_the_least_squares_compromise(demo_plan, casing_part
     assert np.max(np.abs(sums_mm - w)) > 1.0
     assert np.all(moments > 1.0)
     # The same system in metres weights the force rows instead: sums go to the load.
-    from vacfix.mesh import PosedMesh
-    from vacfix.screws import Screw
+    from vacfix.inputs.mesh import PosedMesh
+    from vacfix.inputs.screws import Screw
 
     part_m = PosedMesh(mesh=casing_part.mesh, source="m", sha256="", mass_kg=casing_part.mass_kg, com=casing_part.com / 1000,
                        mass_source="given", com_source="given", watertight=True)

@@ -8,7 +8,7 @@ import trimesh
 from scipy.spatial import ConvexHull
 
 from conftest import box_at, hollow_box_with_wall
-from vacfix.raycast import GridSpec, VerticalRayCaster
+from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
 
 
 def grid_counts(mesh: trimesh.Trimesh, step: float) -> tuple[GridSpec, np.ndarray, object]:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from browser import find_chromium, open_offline
-from vacfix.cli import main
-from vacfix.planio import load_plan
+from vacfix.cli.main import main
+from vacfix.io.plan_file import load_plan
 from vacfix.report.data import PlanView
 from vacfix.report.figures import fig_ft, write_figures
 

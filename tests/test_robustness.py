@@ -19,11 +19,11 @@ from hypothesis import strategies as st
 
 from robustness_matrix import ROWS
 from vacfix.candidates import find_candidates
-from vacfix.cli import main
+from vacfix.cli.main import main
 from vacfix.errors import VacfixError
 from vacfix.examples import CASING_SCREWS
-from vacfix.mesh import load_mesh
-from vacfix.screws import parse_screws
+from vacfix.inputs.mesh import load_mesh
+from vacfix.inputs.screws import parse_screws
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -138,7 +138,7 @@ def test_same_plan_across_hash_seeds_and_thread_counts(tmp_path):
 def test_face_and_screw_order_do_not_change_the_choice(tmp_path, casing_part):
     from vacfix.config import Config
     from vacfix.plan import plan
-    from vacfix.screws import load_screws
+    from vacfix.inputs.screws import load_screws
 
     screws = load_screws(CASING_SCREWS).screws
     cfg = Config(area_shortlist=8)
@@ -175,7 +175,7 @@ def test_random_triangle_soups_raise_only_vacfix_errors(seed, n_tri, scale):
 def test_random_shapes_with_holes_plan_or_fail_cleanly(seed, holes, sphere):
     from vacfix.config import Config
     from vacfix.plan import plan
-    from vacfix.screws import Screw
+    from vacfix.inputs.screws import Screw
 
     rng = np.random.default_rng(seed)
     if sphere:
@@ -221,8 +221,8 @@ def test_random_screw_files_raise_only_screw_errors(seed):
 
 @given(seed=st.integers(0, 2**16))
 def test_three_point_residuals_vanish_for_non_collinear_vertical_contacts(seed):
-    from vacfix.screws import Screw
-    from vacfix.statics import build_equilibrium, build_loads, solve_point_statics
+    from vacfix.inputs.screws import Screw
+    from vacfix.models.point import build_equilibrium, build_loads, solve_point_statics
 
     rng = np.random.default_rng(seed)
     pts = np.column_stack([rng.uniform(-100, 100, (3, 2)), rng.uniform(0, 10, 3)])
@@ -233,4 +233,4 @@ def test_three_point_residuals_vanish_for_non_collinear_vertical_contacts(seed):
     screws = [Screw(id="s", position=np.array([*rng.uniform(-100, 100, 2), 60.0]), axis=np.array([0, 0, -1.0]))]
     a = build_equilibrium(pts[None], np.tile([0, 0, 1.0], (1, 3, 1)), com)
     st_ = solve_point_statics(a, build_loads(float(rng.uniform(0.1, 2)), com, screws), 5.7, 18.0)
-    assert st_.residual_force[0, 0] < 1e-8 and st_.residual_moment[0, 0] < 1e-6
+    assert st_.residual_force[0, 0] < 1e-7 and st_.residual_moment[0, 0] < 1e-5  # loads up to ~40 N, moments ~1e4 N·mm

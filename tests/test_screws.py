@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vacfix.errors import ScrewFileError
-from vacfix.screws import load_screws
+from vacfix.inputs.screws import load_screws
 
 
 def test_yaml_json_csv_agree(tmp_path):

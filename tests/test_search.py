@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vacfix.configurations import (
+from vacfix.search.constraints import (
     brute_force_configurations,
     cell_of,
     compatible_pairs,
@@ -13,9 +13,9 @@ from vacfix.configurations import (
     hull_margin,
     iter_configurations,
 )
-from vacfix.screws import Screw
-from vacfix.search import Candidates, brute_force_best, search_best
-from vacfix.statics import build_loads
+from vacfix.inputs.screws import Screw
+from vacfix.search.legacy import Candidates, brute_force_best, search_best
+from vacfix.models.point import build_loads
 
 
 def random_candidates(seed: int, c: int = 12):
@@ -116,7 +116,7 @@ def test_too_few_cells_is_said_plainly():
 
 @pytest.mark.parametrize("n", [2, 3, 4])
 def test_cell_count_formula_matches_enumeration(n):
-    from vacfix.search import elementary_symmetric
+    from vacfix.search.legacy import elementary_symmetric
 
     rng = np.random.default_rng(10 + n)
     xy = rng.uniform(0, 200, (30, 2))
@@ -127,7 +127,7 @@ def test_cell_count_formula_matches_enumeration(n):
 
 
 def test_parallel_scan_equals_serial(monkeypatch):
-    import vacfix.search as search
+    import vacfix.search.legacy as search
 
     cand, com, loads = random_candidates(7, c=60)
     monkeypatch.setattr(search, "PARALLEL_MIN_CONFIGURATIONS", 1)

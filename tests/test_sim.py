@@ -8,14 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from vacfix.cli import main
+from vacfix.cli.main import main
 from vacfix.errors import ConfigError
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the [sim] extra")
 
-from vacfix.screws import Screw  # noqa: E402
-from vacfix.sim import MM, Scene, SimParams, Simulator, scene_from_plan, scene_xml  # noqa: E402
-from vacfix.statics import build_equilibrium, build_loads, solve_point_statics  # noqa: E402
+from vacfix.inputs.screws import Screw  # noqa: E402
+from vacfix.sim.scene import MM, Scene, SimParams, Simulator, scene_from_plan, scene_xml  # noqa: E402
+from vacfix.models.point import build_equilibrium, build_loads, solve_point_statics  # noqa: E402
 
 PTS_MM = np.array([[-40.0, -20, 0], [40, -20, 0], [0, 25, 0]])
 COM_MM = np.array([0.0, 0.0, 15.0])
@@ -86,7 +86,7 @@ def test_without_mujoco_the_command_says_how_to_get_it(demo_plan_dir, monkeypatc
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", fake)
-    from vacfix.sim import require_mujoco
+    from vacfix.sim.scene import require_mujoco
 
     with pytest.raises(ConfigError, match=r"vacfix\[sim\]"):
         require_mujoco()

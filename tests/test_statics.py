@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from vacfix.config import G
-from vacfix.screws import Screw
-from vacfix.statics import (
+from vacfix.inputs.screws import Screw
+from vacfix.models.point import (
     build_equilibrium,
     build_loads,
     overload_threshold,

@@ -2,6 +2,6 @@
 
 import sys
 
-from vacfix.cli import main
+from vacfix.cli.main import main
 
 sys.exit(main())

@@ -17,7 +17,7 @@ def load_plan_mesh(data: dict[str, Any], mesh_path: str | Path | None = None) ->
     Raises:
         PlanFileError: the mesh file is missing; it names the file and the fix.
     """
-    from vacfix.mesh import clean_mesh, read_mesh_file
+    from vacfix.inputs.mesh import clean_mesh, read_mesh_file
 
     info = data["inputs"]["mesh"]
     path = Path(mesh_path) if mesh_path is not None else Path(info["source"])

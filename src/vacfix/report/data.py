@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.record import SET_NAMES, STAGES
+from vacfix.candidates.record import SET_NAMES, STAGES
 
 
 def _arr(values: list[Any], dtype: type = float) -> NDArray[Any]:

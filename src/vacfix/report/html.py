@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.record import STAGE_TITLES, STAGES
+from vacfix.candidates.record import STAGE_TITLES, STAGES
 from vacfix.report.data import PlanView
 
 MAX_DISPLAY_FACES = 40_000

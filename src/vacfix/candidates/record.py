@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import VacfixError
-from vacfix.raycast import GridSpec
+from vacfix.candidates.raycast import GridSpec
 
 STAGES: tuple[str, ...] = ("inclination", "visibility", "below_com", "seal", "continuity")
 """Filter stages in pipeline order. ``dropped_at == len(STAGES)`` means kept (P4)."""

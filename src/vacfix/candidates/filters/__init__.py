@@ -1,10 +1,10 @@
 """Candidate filters. Each returns a keep-mask (and the measured quantity);
 the pipeline records which stage dropped each point."""
 
-from vacfix.filters.continuity import filter_continuity
-from vacfix.filters.inclination import filter_inclination
-from vacfix.filters.seal import filter_seal, seal_disk_offsets, seal_ring_offsets
-from vacfix.filters.support import filter_below_com, filter_visibility
+from vacfix.candidates.filters.continuity import filter_continuity
+from vacfix.candidates.filters.inclination import filter_inclination
+from vacfix.candidates.filters.seal import filter_seal, seal_disk_offsets, seal_ring_offsets
+from vacfix.candidates.filters.support import filter_below_com, filter_visibility
 
 __all__ = [
     "filter_below_com",

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix import kernels
-from vacfix.configurations import compatible_pairs, count_configurations, hull_margin, iter_configurations
-from vacfix.statics import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
+from vacfix.search import legacy_kernels as kernels
+from vacfix.search.constraints import compatible_pairs, count_configurations, hull_margin, iter_configurations
+from vacfix.models.point import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
 
 
 @dataclass(frozen=True)
@@ -182,7 +182,7 @@ def search_best(
     For 2 and 3 modules with the disks hull rule the compiled kernels are used
     (``compiled=False`` forces the numpy search): the 2-module scan scores every
     pair, the 3-module branch and bound prunes only what provably cannot rank
-    (see :mod:`vacfix.kernels`). Their budget counts candidate pairs: up to
+    (see :mod:`vacfix.search.legacy_kernels`). Their budget counts candidate pairs: up to
     ``budget`` pairs for 3 modules (one tree walk each) and ``PAIR_SCAN`` times as
     many for 2. Otherwise (4 modules, the offsets hull rule, or numba missing)
     numpy scores every configuration, up to ``budget`` of them. Past the budget
@@ -630,7 +630,7 @@ def brute_force_best(
     """The same optimum by itertools over every subset, one at a time (the test oracle)."""
     from itertools import combinations
 
-    from vacfix.configurations import compatible_pairs as pairs_ok
+    from vacfix.search.constraints import compatible_pairs as pairs_ok
 
     ok = pairs_ok(cand.points[:, :2], cand.cells, spacing, footprint)
     scorer = GramScorer(cand, com, loads)

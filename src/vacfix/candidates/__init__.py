@@ -7,13 +7,13 @@ from collections.abc import Callable
 import numpy as np
 
 from vacfix.config import Config
-from vacfix.cups import SGB10, CupModel
-from vacfix.filters import filter_below_com, filter_continuity, filter_inclination, filter_seal, filter_visibility
-from vacfix.mesh import PosedMesh
-from vacfix.normals import estimate_normals
-from vacfix.raycast import VerticalRayCaster
-from vacfix.record import KEPT, STAGES, StageRecord
-from vacfix.sampling import cast_grid_rays
+from vacfix.inputs.cups import SGB10, CupModel
+from vacfix.candidates.filters import filter_below_com, filter_continuity, filter_inclination, filter_seal, filter_visibility
+from vacfix.inputs.mesh import PosedMesh
+from vacfix.candidates.normals import estimate_normals
+from vacfix.candidates.raycast import VerticalRayCaster
+from vacfix.candidates.record import KEPT, STAGES, StageRecord
+from vacfix.candidates.sampling import cast_grid_rays
 
 Progress = Callable[[str], None]
 

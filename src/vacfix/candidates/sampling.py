@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
-from vacfix.raycast import GridSpec, VerticalRayCaster
+from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from vacfix.record import SET_NAMES, STAGES, StageRecord
+from vacfix.candidates.record import SET_NAMES, STAGES, StageRecord
 
 
 def _round(values: np.ndarray, digits: int = 4) -> list[Any]:

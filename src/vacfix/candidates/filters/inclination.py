@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.normals import inclination_deg
+from vacfix.candidates.normals import inclination_deg
 
 
 def filter_inclination(normals: NDArray[np.float64], theta_deg: float) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:

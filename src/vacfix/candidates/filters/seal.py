@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.raycast import VerticalRayCaster
+from vacfix.candidates.raycast import VerticalRayCaster
 
 _GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.config import G
-from vacfix.screws import Screw
+from vacfix.inputs.screws import Screw
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linprog
 
-from vacfix.statics import Loads
+from vacfix.models.point import Loads
 
 MOMENT_SCALE = 100.0
 """Moment rows are divided by this (mm) in the LP, for conditioning only."""

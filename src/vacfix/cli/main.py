@@ -117,8 +117,8 @@ def config_from_args(args: argparse.Namespace, **overrides: Any) -> Config:
 
 def load_part_from_args(args: argparse.Namespace, mesh_path: str | Path, default_mass: float | None = None) -> Any:
     """Load the mesh and screws an invocation names."""
-    from vacfix.mesh import load_mesh
-    from vacfix.screws import load_screws
+    from vacfix.inputs.mesh import load_mesh
+    from vacfix.inputs.screws import load_screws
 
     screws = load_screws(args.screws) if args.screws else None
     mass = args.mass
@@ -152,9 +152,9 @@ def stage_table(record: Any) -> str:
 
 def cmd_candidates(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
     from vacfix.candidates import find_candidates
-    from vacfix.cups import load_cup
-    from vacfix.io import candidates_dict, write_json, write_stage_ply
-    from vacfix.outdir import atomic_output_dir, preflight
+    from vacfix.inputs.cups import load_cup
+    from vacfix.io.stages import candidates_dict, write_json, write_stage_ply
+    from vacfix.io.outdir import atomic_output_dir, preflight
 
     con = Console(args.quiet)
     cfg = config_from_args(args)
@@ -294,9 +294,9 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
 
 
 def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
-    from vacfix.outdir import atomic_output_dir, preflight
+    from vacfix.io.outdir import atomic_output_dir, preflight
     from vacfix.plan import plan as make_plan
-    from vacfix.planio import write_plan_folder
+    from vacfix.io.plan_file import write_plan_folder
 
     con = Console(args.quiet)
     cfg = plan_config_from_args(args)
@@ -327,8 +327,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     import json
     import shutil
 
-    from vacfix.outdir import atomic_output_dir
-    from vacfix.planio import load_plan
+    from vacfix.io.outdir import atomic_output_dir
+    from vacfix.io.plan_file import load_plan
     from vacfix.report import load_plan_mesh, write_report_files
 
     con = Console(args.quiet)
@@ -337,7 +337,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     plan_file = plan_path / "plan.json" if plan_path.is_dir() else plan_path
     vertices, faces = load_plan_mesh(data, args.mesh)
     out = Path(args.out) if args.out else plan_file.parent
-    from vacfix.outdir import preflight
+    from vacfix.io.outdir import preflight
 
     preflight(out, args.force)
     with atomic_output_dir(out, args.force) as tmp:
@@ -356,7 +356,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def _plan_and_mesh(args: argparse.Namespace) -> tuple[dict[str, Any], Path, Any]:
-    from vacfix.planio import load_plan
+    from vacfix.io.plan_file import load_plan
     from vacfix.report import load_plan_mesh
 
     plan_path = Path(args.plan)
@@ -368,7 +368,7 @@ def _plan_and_mesh(args: argparse.Namespace) -> tuple[dict[str, Any], Path, Any]
 def cmd_export_mjcf(args: argparse.Namespace) -> int:
     import trimesh
 
-    from vacfix.sim import SimParams, require_mujoco, scene_from_plan, scene_xml
+    from vacfix.sim.scene import SimParams, require_mujoco, scene_from_plan, scene_xml
 
     data, plan_file, (vertices, faces) = _plan_and_mesh(args)
     out = Path(args.out) if args.out else plan_file.parent / "scene.xml"
@@ -407,8 +407,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     import json
     import shutil
 
-    from vacfix.outdir import atomic_output_dir, preflight
-    from vacfix.sim import SimParams, experiments, require_mujoco, simulate_plan
+    from vacfix.io.outdir import atomic_output_dir, preflight
+    from vacfix.sim.scene import SimParams, experiments, require_mujoco, simulate_plan
 
     require_mujoco()
     con = Console(args.quiet)
@@ -439,7 +439,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         (tmp / "sim.json").write_text(json.dumps({"simulation": result, "experiments": exp}, indent=1) + "\n", encoding="utf-8")
         (tmp / "sim.md").write_text(sim_markdown(result, exp), encoding="utf-8")
         if args.video:
-            from vacfix.sim import Simulator, render_frames, scene_from_plan
+            from vacfix.sim.scene import Simulator, render_frames, scene_from_plan
 
             s = next((x for x in data["inputs"]["screws"] if x["id"] == args.screw), data["inputs"]["screws"][0])
             import tempfile as _tf
@@ -594,7 +594,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING if not getattr(args, "debug", False) else logging.INFO, format="%(message)s")
     logging.getLogger("trimesh").setLevel(logging.ERROR)
     func: Callable[[argparse.Namespace], int] = args.func
-    from vacfix.outdir import Terminated, raise_on_sigterm, terminated_in
+    from vacfix.io.outdir import Terminated, raise_on_sigterm, terminated_in
 
     try:
         old_term = signal.signal(signal.SIGTERM, raise_on_sigterm)

@@ -19,12 +19,12 @@ import numpy as np
 
 from vacfix import __version__
 from vacfix.errors import PlanFileError
-from vacfix.io import write_stage_ply
+from vacfix.io.stages import write_stage_ply
 from vacfix.plan import Configuration, Plan
 
 SCHEMA = "vacfix.plan"
 SCHEMA_VERSION = 1
-SCHEMA_FILE = Path(__file__).parent / "schema" / "plan.schema.json"
+SCHEMA_FILE = Path(__file__).parents[1] / "schema" / "plan.schema.json"
 
 
 def _r(x: Any, digits: int = 6) -> Any:

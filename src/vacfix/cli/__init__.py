@@ -1,0 +1,5 @@
+"""The ``vacfix`` command line."""
+
+from vacfix.cli.main import main
+
+__all__ = ["main"]
