@@ -41,10 +41,10 @@ def case_pipeline(mesh: str, units: str, up: str, mass: float, screws: str, grid
     import numpy as np
 
     from vacfix.candidates import find_candidates
+    from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
     from vacfix.config import Config
     from vacfix.inputs.mesh import load_mesh
     from vacfix.plan import plan
-    from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
 
     t0 = time.perf_counter()
     part = load_mesh(mesh, units=units, up=up, mass_kg=mass)
@@ -101,11 +101,11 @@ def _neighbour_thresholds(result: Any, part: Any, screws: str, k: int = 8) -> li
     from scipy.spatial import cKDTree
 
     from vacfix.config import Config
-    from vacfix.search.constraints import cell_of
     from vacfix.inputs.cups import load_cup
     from vacfix.inputs.screws import load_screws
-    from vacfix.search.legacy import Candidates, _score_block
     from vacfix.models.point import build_loads
+    from vacfix.search.constraints import cell_of
+    from vacfix.search.legacy import Candidates, _score_block
 
     s3 = result.searches.get(3)
     if s3 is None or s3.config is None:
@@ -131,8 +131,8 @@ def case_rays_baseline(mesh: str, units: str, up: str, grid: float) -> dict[str,
     import numpy as np
     import trimesh
 
-    from vacfix.inputs.mesh import load_mesh
     from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
+    from vacfix.inputs.mesh import load_mesh
 
     part = load_mesh(mesh, units=units, up=up, mass_kg=1.0)
     m = part.mesh
@@ -177,9 +177,9 @@ def case_normals_baseline(n_sample: int = 1500) -> dict[str, Any]:
     from scipy.spatial import cKDTree
 
     from vacfix.candidates import find_candidates
+    from vacfix.candidates.normals import estimate_normals
     from vacfix.examples import CASING_MESH
     from vacfix.inputs.mesh import load_mesh
-    from vacfix.candidates.normals import estimate_normals
 
     part = load_mesh(CASING_MESH, mass_kg=1.19)
     pts = find_candidates(part).points
@@ -204,10 +204,10 @@ def case_normals_baseline(n_sample: int = 1500) -> dict[str, Any]:
 def _synthetic_candidates(c: int, seed: int = 0):
     import numpy as np
 
-    from vacfix.search.constraints import cell_of
     from vacfix.inputs.screws import Screw
-    from vacfix.search.legacy import Candidates
     from vacfix.models.point import build_loads
+    from vacfix.search.constraints import cell_of
+    from vacfix.search.legacy import Candidates
 
     rng = np.random.default_rng(seed)
     xy = rng.uniform([-100, -60], [100, 60], (c, 2))

@@ -16,8 +16,8 @@ import yaml
 
 from vacfix.config import Config
 from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
-from vacfix.plan import plan
 from vacfix.inputs.screws import Screw, load_screws
+from vacfix.plan import plan
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"

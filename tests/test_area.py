@@ -7,6 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from vacfix.config import G
+from vacfix.inputs.screws import Screw
 from vacfix.models.area import (
     AreaParams,
     compliance,
@@ -17,8 +19,6 @@ from vacfix.models.area import (
     make_ring,
     screw_wrenches,
 )
-from vacfix.config import G
-from vacfix.inputs.screws import Screw
 from vacfix.models.point import build_equilibrium, build_loads, solve_point_statics
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -149,8 +149,8 @@ def test_admissible_compliance_implies_lp_feasible(seed, n, press, tilt):
 def test_area_model_chooses_the_plan_and_both_verdicts_are_kept(casing_part):
     from vacfix.config import Config
     from vacfix.examples import CASING_SCREWS
-    from vacfix.plan import plan
     from vacfix.io.plan_file import plan_dict
+    from vacfix.plan import plan
 
     paper = plan(casing_part, CASING_SCREWS, config=Config(model="point"), search_budget=300_000)
     area = plan(casing_part, CASING_SCREWS, config=Config(model="area", area_shortlist=10), search_budget=300_000)

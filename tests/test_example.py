@@ -7,9 +7,9 @@ import importlib.util
 import numpy as np
 import pytest
 
+from vacfix.candidates.record import KEPT, STAGES
 from vacfix.config import Config
 from vacfix.examples import CASING_MESH, CASING_SCREWS, casing_features
-from vacfix.candidates.record import KEPT, STAGES
 from vacfix.inputs.screws import load_screws
 
 F = casing_features()

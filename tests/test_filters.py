@@ -7,11 +7,11 @@ import pytest
 import trimesh
 
 from vacfix.candidates import find_candidates
-from vacfix.config import Config
 from vacfix.candidates.filters import filter_continuity, filter_seal
-from vacfix.inputs.mesh import load_mesh
 from vacfix.candidates.raycast import VerticalRayCaster
 from vacfix.candidates.record import KEPT, STAGES
+from vacfix.config import Config
+from vacfix.inputs.mesh import load_mesh
 
 
 def dome(radius=50.0):

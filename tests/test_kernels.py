@@ -15,11 +15,11 @@ import sys
 import numpy as np
 import pytest
 
+from vacfix.inputs.screws import Screw
+from vacfix.models.point import build_loads
 from vacfix.search import legacy_kernels as kernels
 from vacfix.search.constraints import cell_of
-from vacfix.inputs.screws import Screw
 from vacfix.search.legacy import Candidates, _score_block, search_best
-from vacfix.models.point import build_loads
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason=f"numba unavailable: {kernels.WHY_UNAVAILABLE}")
 

@@ -6,9 +6,9 @@ import numpy as np
 import trimesh
 
 from vacfix.candidates import find_candidates
+from vacfix.candidates.normals import estimate_normals, inclination_deg, knn_indices
 from vacfix.config import Config
 from vacfix.inputs.mesh import load_mesh
-from vacfix.candidates.normals import estimate_normals, inclination_deg, knn_indices
 
 
 def sphere_points(radius=40.0, step=2.0):

@@ -12,9 +12,9 @@ from vacfix.cli.main import main
 from vacfix.config import Config, G
 from vacfix.errors import PlanFileError
 from vacfix.examples import CASING_MASS_KG, CASING_SCREWS
-from vacfix.plan import evaluate_configuration, plan
-from vacfix.io.plan_file import SCHEMA_FILE, load_plan, plan_dict
 from vacfix.inputs.screws import load_screws
+from vacfix.io.plan_file import SCHEMA_FILE, load_plan, plan_dict
+from vacfix.plan import evaluate_configuration, plan
 
 CASES = load_cases()
 BUDGET = ["--search-budget", "400000"]

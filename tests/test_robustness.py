@@ -137,8 +137,8 @@ def test_same_plan_across_hash_seeds_and_thread_counts(tmp_path):
 
 def test_face_and_screw_order_do_not_change_the_choice(tmp_path, casing_part):
     from vacfix.config import Config
-    from vacfix.plan import plan
     from vacfix.inputs.screws import load_screws
+    from vacfix.plan import plan
 
     screws = load_screws(CASING_SCREWS).screws
     cfg = Config(area_shortlist=8)
@@ -174,8 +174,8 @@ def test_random_triangle_soups_raise_only_vacfix_errors(seed, n_tri, scale):
 @given(seed=st.integers(0, 2**16), holes=st.integers(0, 4), sphere=st.booleans())
 def test_random_shapes_with_holes_plan_or_fail_cleanly(seed, holes, sphere):
     from vacfix.config import Config
-    from vacfix.plan import plan
     from vacfix.inputs.screws import Screw
+    from vacfix.plan import plan
 
     rng = np.random.default_rng(seed)
     if sphere:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vacfix.inputs.screws import Screw
+from vacfix.models.point import build_loads
 from vacfix.search.constraints import (
     brute_force_configurations,
     cell_of,
@@ -13,9 +15,7 @@ from vacfix.search.constraints import (
     hull_margin,
     iter_configurations,
 )
-from vacfix.inputs.screws import Screw
 from vacfix.search.legacy import Candidates, brute_force_best, search_best
-from vacfix.models.point import build_loads
 
 
 def random_candidates(seed: int, c: int = 12):

@@ -14,8 +14,8 @@ from vacfix.errors import ConfigError
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the [sim] extra")
 
 from vacfix.inputs.screws import Screw  # noqa: E402
-from vacfix.sim.scene import MM, Scene, SimParams, Simulator, scene_from_plan, scene_xml  # noqa: E402
 from vacfix.models.point import build_equilibrium, build_loads, solve_point_statics  # noqa: E402
+from vacfix.sim.scene import MM, Scene, SimParams, Simulator, scene_from_plan, scene_xml  # noqa: E402
 
 PTS_MM = np.array([[-40.0, -20, 0], [40, -20, 0], [0, 25, 0]])
 COM_MM = np.array([0.0, 0.0, 15.0])

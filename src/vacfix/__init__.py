@@ -8,8 +8,9 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from vacfix.candidates import find_candidates
+from vacfix.candidates.raycast import VerticalRayCaster
+from vacfix.candidates.record import StageRecord
 from vacfix.config import Config
-from vacfix.inputs.cups import SGB10, CupModel, load_cup
 from vacfix.errors import (
     ConfigError,
     CupModelError,
@@ -20,12 +21,11 @@ from vacfix.errors import (
     ScrewFileError,
     VacfixError,
 )
+from vacfix.inputs.cups import SGB10, CupModel, load_cup
 from vacfix.inputs.mesh import PosedMesh, load_mesh
-from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
-from vacfix.io.plan_file import load_plan
-from vacfix.candidates.raycast import VerticalRayCaster
-from vacfix.candidates.record import StageRecord
 from vacfix.inputs.screws import Screw, ScrewFile, load_screws
+from vacfix.io.plan_file import load_plan
+from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
 
 __all__ = [
     "SGB10",

@@ -13,17 +13,17 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from vacfix.models.area import AreaParams, AreaVerdict, evaluate_area
 from vacfix.candidates import find_candidates
-from vacfix.config import Config
-from vacfix.search.constraints import cell_of, hull_margin
-from vacfix.inputs.cups import CupModel, load_cup
-from vacfix.errors import ConfigError, NoCandidates
-from vacfix.inputs.mesh import PosedMesh, load_mesh
 from vacfix.candidates.record import StageRecord
+from vacfix.config import Config
+from vacfix.errors import ConfigError, NoCandidates
+from vacfix.inputs.cups import CupModel, load_cup
+from vacfix.inputs.mesh import PosedMesh, load_mesh
 from vacfix.inputs.screws import Screw, load_screws
-from vacfix.search.legacy import Candidates, SearchResult, search_best
+from vacfix.models.area import AreaParams, AreaVerdict, evaluate_area
 from vacfix.models.point import PointStatics, build_equilibrium, build_loads, solve_point_statics
+from vacfix.search.constraints import cell_of, hull_margin
+from vacfix.search.legacy import Candidates, SearchResult, search_best
 
 Progress = Callable[[str], None]
 

@@ -6,14 +6,20 @@ from collections.abc import Callable
 
 import numpy as np
 
-from vacfix.config import Config
-from vacfix.inputs.cups import SGB10, CupModel
-from vacfix.candidates.filters import filter_below_com, filter_continuity, filter_inclination, filter_seal, filter_visibility
-from vacfix.inputs.mesh import PosedMesh
+from vacfix.candidates.filters import (
+    filter_below_com,
+    filter_continuity,
+    filter_inclination,
+    filter_seal,
+    filter_visibility,
+)
 from vacfix.candidates.normals import estimate_normals
 from vacfix.candidates.raycast import VerticalRayCaster
 from vacfix.candidates.record import KEPT, STAGES, StageRecord
 from vacfix.candidates.sampling import cast_grid_rays
+from vacfix.config import Config
+from vacfix.inputs.cups import SGB10, CupModel
+from vacfix.inputs.mesh import PosedMesh
 
 Progress = Callable[[str], None]
 

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.errors import VacfixError
 from vacfix.candidates.raycast import GridSpec
+from vacfix.errors import VacfixError
 
 STAGES: tuple[str, ...] = ("inclination", "visibility", "below_com", "seal", "continuity")
 """Filter stages in pipeline order. ``dropped_at == len(STAGES)`` means kept (P4)."""

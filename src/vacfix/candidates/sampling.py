@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.errors import ConfigError
 from vacfix.candidates.raycast import GridSpec, VerticalRayCaster
+from vacfix.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -153,8 +153,8 @@ def stage_table(record: Any) -> str:
 def cmd_candidates(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
     from vacfix.candidates import find_candidates
     from vacfix.inputs.cups import load_cup
-    from vacfix.io.stages import candidates_dict, write_json, write_stage_ply
     from vacfix.io.outdir import atomic_output_dir, preflight
+    from vacfix.io.stages import candidates_dict, write_json, write_stage_ply
 
     con = Console(args.quiet)
     cfg = config_from_args(args)
@@ -295,8 +295,8 @@ def summary(plan: Any, out: str | Path, no_report: bool = False) -> str:
 
 def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
     from vacfix.io.outdir import atomic_output_dir, preflight
-    from vacfix.plan import plan as make_plan
     from vacfix.io.plan_file import write_plan_folder
+    from vacfix.plan import plan as make_plan
 
     con = Console(args.quiet)
     cfg = plan_config_from_args(args)

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from vacfix.models.point import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
 from vacfix.search import legacy_kernels as kernels
 from vacfix.search.constraints import compatible_pairs, count_configurations, hull_margin, iter_configurations
-from vacfix.models.point import Loads, affine_forces, build_equilibrium, invert_gram, overload_threshold
 
 
 @dataclass(frozen=True)
