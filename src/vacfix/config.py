@@ -90,6 +90,22 @@ class Config:
     friction_facets: int = 8
     """Area model: facets of the linearised friction cone."""
 
+    profile: Literal["default", "paper"] = "default"
+    """``"default"``: the physical profile (cup-seat normals, the compliance
+    model as the judge, reachability as a constraint). ``"paper"``: the
+    paper's method (50-NN normals with the index tie rule, the point model as
+    the judge)."""
+    time_limit_s: float = 10.0
+    """Search time limit (s). When it ends the search early, the plan gives the
+    best configuration found and a proven bound on any other (the gap).
+    0 runs the search to proof."""
+    move_tol_mm: float = 1.0
+    """The judge's 'moves' limit: largest displacement of the COM under the
+    press, measured from the pose settled under gravity (mm); also MuJoCo's."""
+    tilt_tol_deg: float = 1.0
+    """The judge's 'tilts' limit: largest rotation of the part under the
+    press (degrees); also MuJoCo's."""
+
     table_z_mm: float | None = None
     """Height of the table plane in the posed frame; default: below the part so
     that the lowest planned contact sits at mid-stroke."""
@@ -134,6 +150,14 @@ class Config:
             raise ConfigError(f"press_n must be >= 0, got {self.press_n}")
         if self.mu < 0 or not math.isfinite(self.mu):
             raise ConfigError(f"mu must be >= 0, got {self.mu}")
+        if self.profile not in ("default", "paper"):
+            raise ConfigError("profile must be 'default' or 'paper'")
+        for name in ("time_limit_s", "move_tol_mm", "tilt_tol_deg"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
+        if self.move_tol_mm <= 0 or self.tilt_tol_deg <= 0:
+            raise ConfigError("move_tol_mm and tilt_tol_deg must be positive")
         if self.max_rays < 1:
             raise ConfigError("max_rays must be >= 1")
         if self.footprint_mm is not None and not self.footprint_mm > 0:
