@@ -1,40 +1,78 @@
-"""Dynamic check in MuJoCo: the planned fixture under a ramped press, per screw.
+"""The MuJoCo scene of a planned fixture: the part on sprung balloon pads.
 
-Needs the optional ``mujoco`` package (``pip install vacfix[sim]``).
+Needs the optional ``mujoco`` package (``pip install vacfix[sim]``). SI units
+inside MuJoCo (m, kg, N, N·m, rad); the plan's mm, N, N·mm outside.
 
-Scene (SI units inside MuJoCo: m, kg, N):
+The scene runs the judge's physics (the compliance model), so that "the
+judge says holds" implies "MuJoCo holds" and MuJoCo's failures are limits the
+judge names:
 
-* The part is a free body with its mass, COM and an inertia from the mesh
-  (trimesh's mass properties scaled to the mass for a watertight mesh; for a
-  non-watertight shell, the inertia of its surface treated as a thin shell of
-  that mass — documented approximation).
-* Each balloon hand is a static body at its planned contact with a compliant
-  pad: a centre sphere and a ring of spheres at 0.7 r, so a cup resists
-  tilting through several contact points. Contacts use direct stiffness and
-  damping (``solref="-k -b"``): by default 50 N/mm per cup — the balloon is
-  fully compressed under the tool, as the paper observes — critically damped
-  for the part's mass.
-* An ``adhesion`` actuator on each balloon body, gain = f_max (N): MuJoCo
-  spreads that force over the body's active contacts, pulling the part onto
-  the pad (the vacuum). It acts only through touching contacts: a pad that
-  lifts off loses its suction, as a balloon that loses its seal does.
-* On the part, a thin square pad geom (half-side r) at each planned contact, aligned
-  with the local surface normal, is what touches the pad; the part's mesh is
-  only visual. Friction mu on every contact (elliptic cones).
-* The press f·a (and torque tau·a) is applied at the screw point through
-  ``xfrc_applied``, following the part as it moves.
+* **Part**: a free body with its mass, COM and inertia (:func:`inertia_from_mesh`).
+* **Balloon j**: a *sprung pad body* at the contact p_j, its z axis the cup
+  normal n_j (into the part), attached to the world by three slide and three
+  hinge joints about its local axes (t1, t2, n) whose stiffnesses are the
+  6-DOF linear spring of the judge::
 
-Verdict per screw: settle under gravity with suction on, ramp the press to the
-required force, hold, and compare the part's pose with the settled one: it
-holds when it moved less than ``tol_mm`` and turned less than ``tol_deg``.
-The dynamic threshold is the press at which a longer ramp first exceeds them.
+      k_t, k_t, k_n  (N/m)     k_b = k_n r^2 / 2, k_b, k_tau = k_t r^2  (N·m/rad)
+
+  k_n, k_t from the cup file (``stiffness_normal_n_mm``,
+  ``stiffness_tangential_n_mm``), r its radius. The pad's weight is
+  compensated (``gravcomp``), so the springs carry the part alone; its
+  inertia (a small disk, :attr:`SimParams.pad_mass_ratio`, plus the joints'
+  armature below) is numerical only: it moves with the part while the cup
+  holds, and it sets how stiff the ring contacts are.
+* **Damping** near-critical for the part's mass: each pad joint has
+  c = 2 zeta sqrt(k M / n) (zeta = :attr:`SimParams.damping_ratio`, 1), M the
+  part's mass for the slides and its inertia about the pad's axis through the
+  COM for the hinges: each DOF critically damped as if it alone carried its
+  1/n share of the part (the vertical mode of n equal cups is then exactly
+  critical; a 2-cup part's rocking about the cup line, which only the bending
+  springs hold, is damped too). Joint damping is integrated implicitly
+  (``implicitfast``); each joint gets an armature c·dt
+  (:attr:`SimParams.armature_steps`) so that the implicit damping changes a
+  pad's velocity by at most its own size per step; without it light pads ring
+  in a limit cycle against their contacts (measured: 6 µm peak to peak).
+* **Ring**: the pad touches the part on the cup's ring: spheres on radius r
+  (:attr:`SimParams.ring_spheres`, optionally one at the centre), their tops
+  in the contact plane, against a thin square patch geom on the part at p_j
+  (half-side 1.5 r, so the ring stays on it through a few mm of sliding).
+  Only these explicit pairs collide. Contacts are soft constraints with the
+  shortest safe time constant tc (2 timesteps) and impedance d
+  (:attr:`SimParams.contact_impedance`): their static stiffness is about
+  m_eff / ((1 - d) tc^2) per sphere (m_eff the contact's effective mass,
+  mostly the pad's armature), hundreds of times a balloon's k_n (series
+  compliance under 1 %, measured in ``tests/test_sim_stiffness.py``).
+* **Vacuum**: one ``adhesion`` actuator per pad, gain f_max. MuJoCo adds the
+  adhesion as an applied force pulling the pad's touching geoms onto the part
+  along the contact normals (split evenly over the active contacts); the
+  contact solver answers with normal forces larger by f_max. It acts between
+  pad and part, so the balloon's springs do not feel it (the pre-compression
+  balancing the vacuum at rest), the cup's contact normal force is N + f_max
+  and its friction budget mu (N + f_max) (elliptic cones, condim 3 per ring
+  sphere, so torsion is carried by the ring's friction at radius r); the cup
+  pulls off when N < -f_max (no contact force left). Verified in
+  ``tests/test_sim_known_answers.py`` on a box on three vertical cups: the
+  contact normal forces MuJoCo reports sum per cup to the spring force +
+  f_max (within 2 %), a slow sideways push in the cups' plane slides the part
+  at mu (m g + 3 f_max) with suction (measured 11.07 N for 11.00 N) and at
+  mu m g without it (2.56 N for 2.45 N, the excess is the ramp's overshoot
+  before the part has moved 1 mm), an upward pull lifts it at m g + 3 f_max
+  (22.05 N for 22.00 N).
+* **Seal**: a cup whose ring opens (a ring sphere out of contact for
+  :attr:`SimParams.seal_loss_s`) loses its vacuum for the rest of the run
+  (``vacfix.sim.run``): the judge's peel limit |M| > (r/2)(N + f_max) is
+  where the first point of a continuous ring lifts (12 spheres lift between
+  1 and 1.035 times that). Measured: MuJoCo's first ring opens within 2 % of
+  the judge's peel press, and the part then fails.
+
+Everything comes from the plan (cup file, part, config); :class:`SimParams`
+holds the numerical choices with documented defaults.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 from xml.sax.saxutils import escape
 
@@ -42,8 +80,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
+from vacfix.inputs.cups import CupModel
 
 MM = 1e-3
+"""Metres per millimetre."""
 
 
 def require_mujoco() -> Any:
@@ -57,35 +97,99 @@ def require_mujoco() -> Any:
 
 @dataclass(frozen=True)
 class SimParams:
-    """Parameters of the MuJoCo scene and the ramps."""
+    """Numerical choices of the MuJoCo scene and of the press runs.
+
+    The physics (stiffness, radius, f_max, mass, inertia) comes from the plan;
+    mu and the tolerances default to the plan's config when
+    :func:`vacfix.sim.simulate_plan` builds these parameters.
+    """
 
     mu: float = 0.5
-    """Friction coefficient on the pads."""
-    pad_stiffness_n_mm: float = 50.0
-    """Normal stiffness of one compressed balloon (N/mm), shared over its pad spheres."""
-    pad_spheres: int = 8
-    """Spheres on each pad's ring (plus one at the centre)."""
+    """Friction coefficient balloon/part (the plan's ``config.mu``)."""
+    ring_spheres: int = 12
+    """Spheres on each pad's ring (the area model's ring has 12 points)."""
+    centre_sphere: bool = False
+    """Add a sphere at the ring's centre (it carries load but no moment, so the
+    cup would peel before the judge's ring does; off by default)."""
+    sphere_ratio: float = 0.1
+    """Ring sphere radius as a fraction of the cup radius."""
+    pad_mass_ratio: float = 0.02
+    """Mass of each pad body as a fraction of the part's mass (a disk of the cup's
+    radius; weight compensated). Numerical only, as the armature."""
+    damping_ratio: float = 1.0
+    """Damping ratio zeta of each pad DOF carrying its 1/n share of the part
+    (:meth:`Scene.pad_damping`)."""
+    armature_steps: float = 1.0
+    """Armature of each pad joint = this x its damping x timestep, so that the
+    implicit damping changes a pad's velocity by at most 1/this of itself per
+    step. Lighter pads ring against their contacts in a limit cycle (measured
+    on a 0.5 kg box on 3 cups: 6 µm peak to peak without armature, 5 µm at
+    0.5 with a 1 % pad, none at 1)."""
+    contact_impedance: float = 0.99
+    """MuJoCo contact impedance d (solimp, constant): static contact stiffness
+    scales with 1 / (1 - d)."""
     timestep: float = 0.0005
-    """Simulation step (s)."""
-    settle_s: float = 0.4
-    """Time to settle under gravity with suction on (s)."""
+    """Simulation step (s). 0.5 ms gives over ten steps per period of the stiffest
+    part mode of a light part (sqrt(n k_n / m) = 950 rad/s for 0.1 kg on 3 cups
+    of 30 N/mm, less with the pads' armature); the contacts' time constant is
+    2 steps."""
+    noslip_iterations: int = 0
+    """MuJoCo's no-slip solver passes. Off: with impratio 10 the soft friction
+    creeps by 3 µm/s at 97 % of the slide limit (0.3 % of the 1 mm tolerance
+    per second; ``tests/test_sim_known_answers.py`` bounds it), and no-slip
+    passes would double the cost of a step."""
+    impratio: float = 10.0
+    """Friction-to-normal impedance ratio (elliptic cones): stiffer friction."""
+    settle_s: float = 0.3
+    """Shortest settling time under gravity with suction on before a press (s);
+    the bundled example's 2- and 3-cup plans (30 N/mm) are still by then."""
+    settle_max_s: float = 2.0
+    """Longest settling time (s): settling goes on past ``settle_s`` until the part is still."""
+    settle_speed_mm_s: float = 0.01
+    """'Still': COM speed below this (mm/s) and rotation rate below this (deg/s) ..."""
+    settle_window_s: float = 0.05
+    """... throughout this long (s)."""
     ramp_s: float = 0.6
-    """Ramp from 0 to the required press (s)."""
+    """Ramp from 0 to the required press (s): quasi-static, the balloons'
+    damping force (2 / omega_v) dF/dt is 0.2 N (1 % of 18 N) on the bundled
+    example at 30 N/mm (omega_v = sqrt(n k_n / m), the vertical mode)."""
     hold_s: float = 0.3
     """Hold at the required press (s)."""
     tol_mm: float = 1.0
-    """Displacement tolerance (mm)."""
+    """Displacement tolerance of the COM from the settled pose (mm)."""
     tol_deg: float = 1.0
-    """Tilt tolerance (degrees)."""
+    """Tilt tolerance from the settled pose (degrees)."""
     threshold_max_n: float = 80.0
     """Largest press of the threshold ramp (N)."""
     threshold_rate_n_s: float = 40.0
     """Press rate of the threshold ramp (N/s)."""
     adhesion: bool = True
     """Suction on (the adhesion actuators)."""
-    noslip_iterations: int = 10
-    """MuJoCo's no-slip solver passes: without them, soft friction creeps
-    (a clamped part would slide down at a fraction of a mm/s)."""
+    seal_loss: bool = True
+    """A cup whose ring opens loses its vacuum for the rest of the run."""
+    seal_loss_s: float = 0.005
+    """How long a ring sphere must stay out of contact before the seal counts as
+    lost (s; ignores single-step contact flicker)."""
+
+    def __post_init__(self) -> None:
+        checks = {
+            "mu": self.mu >= 0, "ring_spheres": self.ring_spheres >= 3, "sphere_ratio": 0 < self.sphere_ratio < 0.5,
+            "pad_mass_ratio": self.pad_mass_ratio > 0, "damping_ratio": self.damping_ratio >= 0,
+            "contact_impedance": 0 < self.contact_impedance < 1, "timestep": self.timestep > 0,
+            "noslip_iterations": self.noslip_iterations >= 0, "impratio": self.impratio >= 1, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
+            "settle_speed_mm_s": self.settle_speed_mm_s > 0, "settle_window_s": self.settle_window_s >= 0,
+            "ramp_s": self.ramp_s > 0, "hold_s": self.hold_s >= 0, "tol_mm": self.tol_mm > 0, "tol_deg": self.tol_deg > 0,
+            "threshold_max_n": self.threshold_max_n > 0, "threshold_rate_n_s": self.threshold_rate_n_s > 0,
+            "seal_loss_s": self.seal_loss_s >= 0,
+        }
+        bad = [k for k, ok in checks.items() if not (ok and math.isfinite(float(getattr(self, k))))]
+        if bad:
+            raise ConfigError(f"simulation parameters out of range: {', '.join(f'{k}={getattr(self, k)!r}' for k in bad)}")
+
+
+def _cup_default(key: str) -> float:
+    """The catalogue's documented default of a CupModel field."""
+    return float(CupModel.__dataclass_fields__[key].default)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -93,26 +197,118 @@ class Scene:
     """What the MJCF is built from (SI units)."""
 
     mass: float
+    """Part mass (kg)."""
     com: NDArray[np.float64]
-    """(3,) m."""
+    """(3,) m, world frame."""
     inertia: NDArray[np.float64]
     """(3, 3) kg m^2 about the COM, world axes."""
     contacts: NDArray[np.float64]
-    """(n, 3) m."""
+    """(n, 3) m, cup contact points p_j."""
     normals: NDArray[np.float64]
-    """(n, 3) into the part."""
+    """(n, 3) unit cup normals n_j, into the part."""
     radius: float
-    """Cup radius (m)."""
+    """Cup radius r (m)."""
     f_max: float
-    """Adhesion per cup (N)."""
+    """Suction limit per cup (N): the adhesion gain."""
+    k_normal: float
+    """Balloon normal stiffness k_n (N/m), the cup file's."""
+    k_tangential: float
+    """Balloon tangential stiffness k_t (N/m), the cup file's."""
     mesh_file: str | None = None
     """Visual mesh (STL, metres) referenced by the MJCF."""
     extra_xml: str = ""
     """Additional worldbody XML (e.g. a clamp)."""
     extra_actuators: str = ""
+    """Additional actuator XML (after the adhesion actuators)."""
     extra_part_geoms: str = ""
+    """Additional geoms of the part body."""
     extra_ctrl: float = 0.0
     """Control of the extra actuators (the clamp force, N)."""
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.normals, float).reshape(-1, 3)
+        if np.asarray(self.contacts).reshape(-1, 3).shape != n.shape:
+            raise ConfigError(f"scene: {len(self.contacts)} contacts but {len(n)} normals")
+        if n.size and not np.all(np.linalg.norm(n, axis=1) > 1e-9):
+            raise ConfigError("scene: a cup normal has zero length")
+        for key in ("mass", "radius", "k_normal", "k_tangential"):
+            if not (math.isfinite(getattr(self, key)) and getattr(self, key) > 0):
+                raise ConfigError(f"scene: {key} must be a positive number, got {getattr(self, key)!r}")
+        if not (math.isfinite(self.f_max) and self.f_max >= 0):
+            raise ConfigError(f"scene: f_max must be >= 0, got {self.f_max!r}")
+
+    @property
+    def n_cups(self) -> int:
+        """Number of balloon pads."""
+        return int(np.asarray(self.contacts).reshape(-1, 3).shape[0])
+
+    def cup_stiffness(self) -> NDArray[np.float64]:
+        """(6,) the diagonal D of one balloon's spring in its local frame (t1, t2, n):
+        k_t, k_t, k_n (N/m), k_b, k_b, k_tau (N·m/rad)."""
+        r2 = self.radius**2
+        return np.array([self.k_tangential, self.k_tangential, self.k_normal,
+                         self.k_normal * r2 / 2.0, self.k_normal * r2 / 2.0, self.k_tangential * r2])
+
+    def frames(self) -> NDArray[np.float64]:
+        """(n, 3, 3) each pad's local frame, columns (t1, t2, n), world axes."""
+        return cup_frames(self.normals)
+
+    def pad_damping(self, damping_ratio: float) -> NDArray[np.float64]:
+        """(n, 6) damping of each pad joint (N·s/m, N·m·s/rad), in the order of :meth:`cup_stiffness`.
+
+        c = 2 zeta sqrt(k M / n): each pad DOF critically damped (zeta = 1) as if it
+        alone carried its share of the part: M the part's mass for the slides, its
+        inertia about the pad's axis through the COM for the hinges (the mean of
+        the two tangent axes for both bending hinges, so that a pad stays
+        symmetric about its normal and loads its ring evenly).
+        """
+        k = self.cup_stiffness()
+        frames = self.frames()  # (n, 3, 3)
+        inertia = np.einsum("nia,ij,nja->na", frames, self.inertia, frames)  # (n, 3) a^T I a per local axis
+        inertia[:, :2] = inertia[:, :2].mean(axis=1, keepdims=True)
+        share = np.concatenate([np.full((self.n_cups, 3), self.mass), inertia], axis=1) / max(self.n_cups, 1)  # (n, 6)
+        return np.asarray(2.0 * damping_ratio * np.sqrt(k[None, :] * share), dtype=np.float64)
+
+
+def cup_frames(normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n, 3, 3) local frames (columns t1, t2, n): the smallest rotation taking +z to each normal.
+
+    Args:
+        normals: (n, 3) cup normals (normalised here).
+    """
+    n = np.asarray(normals, float).reshape(-1, 3)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    out = np.empty((len(n), 3, 3))
+    for j, nj in enumerate(n):
+        c = float(nj[2])
+        if c < -1.0 + 1e-12:  # pointing straight down: half turn about x
+            out[j] = np.diag([1.0, -1.0, -1.0])
+            continue
+        v = np.array([-nj[1], nj[0], 0.0])  # z x n
+        vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+        out[j] = np.eye(3) + vx + vx @ vx / (1.0 + c)  # Rodrigues for the rotation z -> n
+    return out
+
+
+def scene_from_contacts(mass_kg: float, com_mm: NDArray[np.float64], inertia: NDArray[np.float64], points_mm: NDArray[np.float64],
+                        normals: NDArray[np.float64], cup: CupModel, mesh_file: str | None = None) -> Scene:
+    """A scene from contacts in the plan's units (mm, kg) and a cup model.
+
+    Args:
+        mass_kg: part mass.
+        com_mm: (3,) COM, mm.
+        inertia: (3, 3) kg m^2 about the COM, world axes.
+        points_mm: (n, 3) contact points, mm.
+        normals: (n, 3) cup normals into the part.
+        cup: the balloon hand (radius, f_max, stiffnesses).
+        mesh_file: optional visual mesh (STL in metres).
+    """
+    return Scene(
+        mass=float(mass_kg), com=np.asarray(com_mm, float) * MM, inertia=np.asarray(inertia, float),
+        contacts=np.asarray(points_mm, float).reshape(-1, 3) * MM, normals=np.asarray(normals, float).reshape(-1, 3),
+        radius=cup.radius_mm * MM, f_max=cup.f_max_n, k_normal=cup.stiffness_normal_n_mm * 1000.0,
+        k_tangential=cup.stiffness_tangential_n_mm * 1000.0, mesh_file=mesh_file,
+    )
 
 
 def inertia_from_mesh(vertices: NDArray[np.float64], faces: NDArray[np.int64], mass_kg: float, com_mm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -132,71 +328,116 @@ def inertia_from_mesh(vertices: NDArray[np.float64], faces: NDArray[np.int64], m
         shift = np.zeros(3)
     # Parallel-axis shift if the given COM differs from the volume centroid.
     inertia = inertia + mass_kg * (shift @ shift * np.eye(3) - np.outer(shift, shift))
-    return inertia * MM * MM
+    return np.asarray(inertia * MM * MM, dtype=np.float64)
 
 
-def _frame(n: NDArray[np.float64]) -> str:
-    return " ".join(f"{v:.9g}" for v in n / np.linalg.norm(n))
+def _vec(v: NDArray[np.float64] | list[float] | tuple[float, ...]) -> str:
+    return " ".join(f"{float(x):.9g}" for x in v)
+
+
+def ring_sphere_names(j: int, p: SimParams) -> list[str]:
+    """Geom names of pad j's ring spheres (0-based j), in ring order."""
+    return [f"cup{j + 1}_ring{k}" for k in range(p.ring_spheres)]
 
 
 def scene_xml(scene: Scene, p: SimParams) -> str:
-    """The MJCF text of a scene."""
-    n_pads = scene.contacts.shape[0]
-    spheres = p.pad_spheres + 1
-    k_contact = p.pad_stiffness_n_mm * 1000.0 / spheres  # N/m per pad sphere
-    b_total = 2.0 * math.sqrt(p.pad_stiffness_n_mm * 1000.0 * max(n_pads, 1) * scene.mass)
-    b_contact = b_total / (spheres * max(n_pads, 1))
-    sphere_r = 0.18 * scene.radius
+    """The MJCF text of a scene (see the module docstring for what it models)."""
+    n_pads = scene.n_cups
+    dt = p.timestep
+    rho = p.sphere_ratio * scene.radius
+    d = p.contact_impedance
+    contact_solref = f"{2 * dt:.6g} 1"  # the shortest time constant MuJoCo keeps stable, critically damped
+    contact_solimp = f"{d:.6g} {d:.6g} 0.001"  # constant impedance: static stiffness m_eff / ((1 - d) tc^2)
+    pad_mass = p.pad_mass_ratio * scene.mass
+    pad_inertia = (pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 2.0)
+    stiff = scene.cup_stiffness()
+    damping = scene.pad_damping(p.damping_ratio)  # (n, 6)
+    frames = scene.frames()  # (n, 3, 3)
+    patch_half = 1.5 * scene.radius
+    patch_thick = 0.0005
     parts = [
         '<mujoco model="vacfix fixture">',
         '  <compiler angle="radian"/>',
-        f'  <option timestep="{p.timestep}" cone="elliptic" impratio="10" integrator="implicitfast" noslip_iterations="{p.noslip_iterations}"/>',
-        '  <size memory="20M"/>',
+        f'  <option timestep="{dt:.6g}" cone="elliptic" impratio="{p.impratio:.6g}" integrator="implicitfast" '
+        f'noslip_iterations="{p.noslip_iterations}"/>',
+        '  <size memory="40M"/>',
         '  <visual><headlight ambient="0.45 0.45 0.45" diffuse="0.6 0.6 0.6"/><rgba haze="1 1 1 1"/></visual>',
         "  <default>",
-        f'    <geom friction="{p.mu} 0.005 0.0001" condim="3" solref="{-k_contact:.6g} {-b_contact:.6g}" solimp="0.95 0.99 0.001"/>',
+        '    <geom contype="0" conaffinity="0"/>',
         '    <default class="pad"><geom rgba="0.13 0.4 0.67 1"/></default>',
         "  </default>",
     ]
     if scene.mesh_file:
         parts += ["  <asset>", f'    <mesh name="part" file="{escape(scene.mesh_file)}"/>', "  </asset>"]
     inertia = scene.inertia
-    full = " ".join(f"{v:.9g}" for v in (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]))
+    full = _vec((inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]))
     parts += ["  <worldbody>", '    <light pos="0 0 1" dir="0 0 -1"/>', '    <body name="part" pos="0 0 0">', "      <freejoint/>",
-              f'      <inertial pos="{" ".join(f"{v:.9g}" for v in scene.com)}" mass="{scene.mass:.9g}" fullinertia="{full}"/>']
+              f'      <inertial pos="{_vec(scene.com)}" mass="{scene.mass:.9g}" fullinertia="{full}"/>']
     if scene.mesh_file:
-        parts.append('      <geom name="part_mesh" type="mesh" mesh="part" contype="0" conaffinity="0" group="1" rgba="0.8 0.8 0.8 0.5"/>')
-    pad_half = 0.0005
+        parts.append('      <geom name="part_mesh" type="mesh" mesh="part" group="1" rgba="0.8 0.8 0.8 0.5"/>')
     for j in range(n_pads):
-        c, n = scene.contacts[j], scene.normals[j] / np.linalg.norm(scene.normals[j])
-        centre = c + n * pad_half  # the disk's lower face at the contact
-        parts.append(f'      <geom name="part_pad{j + 1}" type="box" size="{scene.radius:.6g} {scene.radius:.6g} {pad_half}" '
-                     f'pos="{" ".join(f"{v:.9g}" for v in centre)}" zaxis="{_frame(n)}" rgba="0.9 0.5 0.2 1"/>')
-    parts.append(scene.extra_part_geoms)
+        c, rj = scene.contacts[j], frames[j]
+        centre = c + rj[:, 2] * patch_thick  # the patch's lower face in the contact plane
+        parts.append(f'      <geom name="part_pad{j + 1}" type="box" size="{patch_half:.6g} {patch_half:.6g} {patch_thick}" '
+                     f'pos="{_vec(centre)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" rgba="0.9 0.5 0.2 1"/>')
+    if scene.extra_part_geoms:
+        parts.append(scene.extra_part_geoms)
     parts.append("    </body>")
+    names = ("t1", "t2", "n")
     for j in range(n_pads):
-        c, n = scene.contacts[j], scene.normals[j] / np.linalg.norm(scene.normals[j])
-        parts.append(f'    <body name="cup{j + 1}" pos="{" ".join(f"{v:.9g}" for v in c)}" zaxis="{_frame(n)}" childclass="pad">')
-        parts.append(f'      <geom name="cup{j + 1}_c" type="sphere" size="{sphere_r:.6g}" pos="0 0 {-sphere_r:.6g}"/>')
-        for k in range(p.pad_spheres):
-            t = 2 * math.pi * k / p.pad_spheres
-            x, y = 0.7 * scene.radius * math.cos(t), 0.7 * scene.radius * math.sin(t)
-            parts.append(f'      <geom name="cup{j + 1}_{k}" type="sphere" size="{sphere_r:.6g}" pos="{x:.6g} {y:.6g} {-sphere_r:.6g}"/>')
+        c, rj = scene.contacts[j], frames[j]
+        parts.append(f'    <body name="cup{j + 1}" pos="{_vec(c)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" gravcomp="1" childclass="pad">')
+        parts.append(f'      <inertial pos="0 0 0" mass="{pad_mass:.9g}" diaginertia="{_vec(pad_inertia)}"/>')
+        for k, (ax, kind) in enumerate([((1, 0, 0), "slide"), ((0, 1, 0), "slide"), ((0, 0, 1), "slide"),
+                                        ((1, 0, 0), "hinge"), ((0, 1, 0), "hinge"), ((0, 0, 1), "hinge")]):
+            label = f"{'s' if kind == 'slide' else 'r'}{names[k % 3]}"
+            c_jk = float(damping[j, k])
+            parts.append(f'      <joint name="cup{j + 1}_{label}" type="{kind}" axis="{_vec(ax)}" pos="0 0 0" '
+                         f'stiffness="{stiff[k]:.9g}" damping="{c_jk:.9g}" armature="{p.armature_steps * c_jk * dt:.9g}"/>')
+        parts.append(f'      <geom name="cup{j + 1}_body" type="cylinder" size="{scene.radius:.6g} {2 * rho:.6g}" '
+                     f'pos="0 0 {-4 * rho:.6g}" group="1"/>')
+        for k, name in enumerate(ring_sphere_names(j, p)):
+            t = 2 * math.pi * k / p.ring_spheres
+            x, y = scene.radius * math.cos(t), scene.radius * math.sin(t)
+            parts.append(f'      <geom name="{name}" type="sphere" size="{rho:.6g}" pos="{x:.6g} {y:.6g} {-rho:.6g}"/>')
+        if p.centre_sphere:
+            parts.append(f'      <geom name="cup{j + 1}_centre" type="sphere" size="{rho:.6g}" pos="0 0 {-rho:.6g}"/>')
         parts.append("    </body>")
-    parts.append(scene.extra_xml)
-    parts += ["  </worldbody>", "  <actuator>"]
+    if scene.extra_xml:
+        parts.append(scene.extra_xml)
+    parts.append("  </worldbody>")
+    if n_pads:
+        parts.append("  <contact>")
+        for j in range(n_pads):
+            geoms = ring_sphere_names(j, p) + ([f"cup{j + 1}_centre"] if p.centre_sphere else [])
+            for g in geoms:
+                parts.append(f'    <pair geom1="part_pad{j + 1}" geom2="{g}" condim="3" friction="{p.mu:.6g} {p.mu:.6g} 0 0 0" '
+                             f'solref="{contact_solref}" solimp="{contact_solimp}"/>')
+        parts.append("  </contact>")
+    parts.append("  <actuator>")
     for j in range(n_pads):
-        parts.append(f'    <adhesion name="suction{j + 1}" body="cup{j + 1}" ctrlrange="0 1" gain="{scene.f_max:.6g}"/>')
-    parts.append(scene.extra_actuators)
+        parts.append(f'    <adhesion name="suction{j + 1}" body="cup{j + 1}" ctrlrange="0 1" gain="{scene.f_max:.9g}"/>')
+    if scene.extra_actuators:
+        parts.append(scene.extra_actuators)
     parts += ["  </actuator>", "</mujoco>", ""]
-    return "\n".join(x for x in parts if x != "")
+    return "\n".join(parts)
 
 
 def scene_from_plan(data: dict[str, Any], n: int | None = None, mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None,
                     mesh_file: str | None = None) -> Scene:
-    """A scene for configuration n of a plan.json (default: the plan's)."""
+    """A scene for configuration n of a plan.json (default: the plan's).
+
+    The cup's radius, f_max and stiffnesses come from ``inputs.cup`` (a plan
+    written before the stiffness keys existed gets the catalogue's documented
+    defaults); without a mesh the inertia is that of the bounding box.
+
+    Raises:
+        ConfigError: when the plan has no configuration n.
+    """
     n = n or data["plan"]["n"]
-    c = data["configurations"][str(n)]
+    c = data["configurations"].get(str(n))
+    if c is None:
+        raise ConfigError(f"the plan has no {n}-module configuration (it has {sorted(k for k, v in data['configurations'].items() if v)})")
     part = data["inputs"]["part"]
     cup = data["inputs"]["cup"]
     com = np.array(part["com_mm"], float)
@@ -207,303 +448,31 @@ def scene_from_plan(data: dict[str, Any], n: int | None = None, mesh: tuple[NDAr
         lo, hi = np.array(data["inputs"]["mesh"]["bounds_mm"], float)
         e = (hi - lo) * MM
         inertia = mass / 12.0 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
+    k_n = float(cup.get("stiffness_normal_n_mm", _cup_default("stiffness_normal_n_mm")))
+    k_t = float(cup.get("stiffness_tangential_n_mm", _cup_default("stiffness_tangential_n_mm")))
     return Scene(
         mass=mass,
         com=com * MM,
         inertia=inertia,
-        contacts=np.array(c["points"], float) * MM,
-        normals=np.array(c["normals"], float),
+        contacts=np.array(c["points"], float).reshape(-1, 3) * MM,
+        normals=np.array(c["normals"], float).reshape(-1, 3),
         radius=float(cup["radius_mm"]) * MM,
         f_max=float(cup["f_max_n"]),
+        k_normal=k_n * 1000.0,
+        k_tangential=k_t * 1000.0,
         mesh_file=mesh_file,
     )
 
 
-@dataclass
-class Trace:
-    """One simulated ramp."""
-
-    press: NDArray[np.float64]
-    """(T,) applied press (N)."""
-    displacement_mm: NDArray[np.float64]
-    """(T,) COM displacement from the settled pose (mm)."""
-    tilt_deg: NDArray[np.float64]
-    """(T,) rotation from the settled pose (degrees)."""
+_MOVED = {"Simulator": "run", "Trace": "run", "simulate_plan": "run", "render_frames": "run", "model_verdicts": "run",
+          "experiments": "experiments", "clamp_scene": "experiments", "run_cycles": "experiments"}
 
 
-@dataclass
-class Simulator:
-    """A compiled scene that runs press ramps."""
+def __getattr__(name: str) -> Any:
+    """Names that moved to ``vacfix.sim.run`` / ``vacfix.sim.experiments`` stay importable from here
+    until every caller imports them from ``vacfix.sim``."""
+    if name in _MOVED:
+        import importlib
 
-    scene: Scene
-    params: SimParams = field(default_factory=SimParams)
-
-    def __post_init__(self) -> None:
-        mj = require_mujoco()
-        self.mj = mj
-        self.model = mj.MjModel.from_xml_string(scene_xml(self.scene, self.params))
-        self.data = mj.MjData(self.model)
-        self.body = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_BODY, "part")
-        self.n_cups = self.scene.contacts.shape[0]
-
-    def _reset(self) -> None:
-        self.mj.mj_resetData(self.model, self.data)
-        self.data.ctrl[: self.n_cups] = 1.0 if self.params.adhesion else 0.0
-        self.data.ctrl[self.n_cups :] = self.scene.extra_ctrl
-        self.mj.mj_forward(self.model, self.data)
-
-    def _pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        return self.data.xipos[self.body].copy(), self.data.xmat[self.body].reshape(3, 3).copy()
-
-    def run(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque_nmm: float, profile: list[tuple[float, float]],
-            jitter_mm: NDArray[np.float64] | None = None, torque_sign: list[float] | None = None) -> Trace:
-        """Settle, then follow a press profile [(duration s, press at its end N), ...] linearly."""
-        p = self.params
-        self._reset()
-        mj, m, d = self.mj, self.model, self.data
-        for _ in range(int(p.settle_s / p.timestep)):
-            mj.mj_step(m, d)
-        com0, rot0 = self._pose()
-        # The screw point in the part's body frame (it moves with the part).
-        s_world = screw_mm * MM + (jitter_mm * MM if jitter_mm is not None else 0.0)
-        s_local = rot0.T @ (s_world - com0)
-        a_local = rot0.T @ (axis / np.linalg.norm(axis))
-        press_log, disp_log, tilt_log = [], [], []
-        f_prev = 0.0
-        for seg, (dur, f_end) in enumerate(profile):
-            steps = max(1, int(dur / p.timestep))
-            sign = torque_sign[seg] if torque_sign else 1.0
-            for k in range(steps):
-                f = f_prev + (f_end - f_prev) * (k + 1) / steps
-                com, rot = self._pose()
-                a = rot @ a_local
-                s = com + rot @ s_local
-                force = f * a
-                torque = np.cross(s - com, force) + sign * torque_nmm * MM * a
-                d.xfrc_applied[self.body, :3] = force
-                d.xfrc_applied[self.body, 3:] = torque
-                mj.mj_step(m, d)
-                if k % 10 == 0 or k == steps - 1:
-                    com, rot = self._pose()
-                    r = rot0.T @ rot
-                    angle = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(r) - 1) / 2)))) if np.all(np.isfinite(r)) else math.nan
-                    disp = float(np.linalg.norm(com - com0)) / MM
-                    if not (math.isfinite(disp) and math.isfinite(angle)):  # the simulation blew up: the part is gone
-                        disp, angle = math.inf, 180.0
-                    press_log.append(f)
-                    disp_log.append(disp)
-                    tilt_log.append(angle)
-            f_prev = f_end
-        d.xfrc_applied[self.body] = 0.0
-        return Trace(np.array(press_log), np.array(disp_log), np.array(tilt_log))
-
-    def verdict(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque: float, press: float) -> dict[str, Any]:
-        """Ramp to the required press and hold: did the part stay put? Then the dynamic threshold."""
-        p = self.params
-        tr = self.run(screw_mm, axis, torque, [(p.ramp_s, press), (p.hold_s, press)])
-        moved = float(tr.displacement_mm.max())
-        tilted = float(tr.tilt_deg.max())
-        holds = bool(math.isfinite(moved) and moved < p.tol_mm and tilted < p.tol_deg)
-        ramp = self.run(screw_mm, axis, torque, [(p.threshold_max_n / p.threshold_rate_n_s, p.threshold_max_n)])
-        bad = np.flatnonzero((ramp.displacement_mm >= p.tol_mm) | (ramp.tilt_deg >= p.tol_deg))
-        threshold = float(ramp.press[bad[0]]) if bad.size else math.inf
-        return {"holds": holds, "max_displacement_mm": moved, "max_tilt_deg": tilted, "threshold_n": threshold}
-
-
-def simulate_plan(data: dict[str, Any], params: SimParams | None = None, screw_ids: list[str] | None = None,
-                  mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, n_values: list[int] | None = None) -> dict[str, Any]:
-    """Per configuration and screw: MuJoCo verdict, threshold, and agreement with the point and area models."""
-    p = params or SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5)))
-    press = float(data["inputs"]["config"]["press_n"])
-    out: dict[str, Any] = {"params": p.__dict__.copy(), "press_n": press, "configurations": {}}
-    ns = n_values or [int(k) for k, v in data["configurations"].items() if v is not None]
-    agree_point = agree_area = total = 0
-    for n in ns:
-        cfg = data["configurations"][str(n)]
-        if cfg is None:
-            continue
-        sim = Simulator(scene_from_plan(data, n, mesh), p)
-        rows = []
-        area = {a["id"]: a for a in cfg.get("area", [])}
-        for s, sv in zip(data["inputs"]["screws"], cfg["screws"]):
-            if screw_ids and s["id"] not in screw_ids:
-                continue
-            v = sim.verdict(np.array(s["position"], float), np.array(s["axis"], float), float(s.get("torque", 0.0)), press)
-            a = area.get(s["id"], {})
-            row = {
-                "id": s["id"],
-                "mujoco_holds": v["holds"],
-                "mujoco_threshold_n": None if not math.isfinite(v["threshold_n"]) else round(v["threshold_n"], 3),
-                "max_displacement_mm": round(v["max_displacement_mm"], 4),
-                "max_tilt_deg": round(v["max_tilt_deg"], 4),
-                "point_holds": sv["holds"],
-                "point_threshold_n": sv["threshold_n"],
-                "area_holds": a.get("lp_holds"),
-                "area_capacity_n": a.get("lp_capacity_n"),
-            }
-            total += 1
-            agree_point += int(row["point_holds"] == row["mujoco_holds"])
-            agree_area += int(row["area_holds"] == row["mujoco_holds"]) if row["area_holds"] is not None else 0
-            rows.append(row)
-        out["configurations"][str(n)] = rows
-    out["agreement"] = {"pairs": total, "point": agree_point, "area": agree_area}
-    return out
-
-
-def clamp_scene(base: Scene, bounds_mm: NDArray[np.float64], force_n: float = 50.0, mu: float = 0.3, axis: int = 1) -> Scene:
-    """The same part held by a two-jaw parallel clamp instead of balloons.
-
-    The jaws grip the two opposite side faces across ``axis`` (default y, the
-    casing's width) at the COM's x and height, each pressed by a constant
-    ``force_n``; friction ``mu`` (a rigid jaw on plastic). A jaw touches the
-    part on a 10 x 10 mm patch.
-    """
-    lo, hi = np.asarray(bounds_mm, float) * MM
-    c = base.com
-    half = 0.005
-    thick = 0.0005
-    part_geoms, bodies, acts = [], [], []
-    for k, (side, sign) in enumerate(((lo[axis], -1.0), (hi[axis], 1.0))):
-        pos = c.copy()
-        pos[axis] = side - sign * thick  # the patch's outer face on the side face
-        size = [half, half, half]
-        size[axis] = thick
-        part_geoms.append(f'      <geom name="clamp_patch{k}" type="box" size="{size[0]:.6g} {size[1]:.6g} {size[2]:.6g}" '
-                          f'pos="{pos[0]:.9g} {pos[1]:.9g} {pos[2]:.9g}" friction="{mu} 0.005 0.0001" rgba="0.9 0.5 0.2 1"/>')
-        jaw = c.copy()
-        jaw[axis] = side + sign * 0.006  # jaw centre 6 mm outside the face (jaw half-thickness)
-        jsize = [0.008, 0.008, 0.008]
-        jsize[axis] = 0.006
-        ax = [0, 0, 0]
-        ax[axis] = 1
-        bodies.append(
-            f'    <body name="jaw{k}" pos="{jaw[0]:.9g} {jaw[1]:.9g} {jaw[2]:.9g}">\n'
-            f'      <joint name="jaw{k}" type="slide" axis="{ax[0]} {ax[1]} {ax[2]}" damping="50"/>\n'
-            f'      <geom type="box" size="{jsize[0]:.6g} {jsize[1]:.6g} {jsize[2]:.6g}" mass="0.2" friction="{mu} 0.005 0.0001" rgba="0.4 0.4 0.4 1"/>\n'
-            "    </body>"
-        )
-        acts.append(f'    <motor name="clamp{k}" joint="jaw{k}" gear="{-sign:g}" ctrlrange="0 {force_n:g}"/>')
-    return Scene(mass=base.mass, com=base.com, inertia=base.inertia, contacts=np.zeros((0, 3)), normals=np.zeros((0, 3)),
-                 radius=base.radius, f_max=0.0, mesh_file=base.mesh_file, extra_xml="\n".join(bodies),
-                 extra_actuators="\n".join(acts), extra_part_geoms="\n".join(part_geoms), extra_ctrl=force_n)
-
-
-def run_cycles(sim: Simulator, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], press: float, torque_nmm: float,
-               cycles: int, sigma_mm: float, rng: np.random.Generator, clamp_force: float = 0.0) -> list[bool]:
-    """Press-and-turn cycles (loosen, then tighten) without re-alignment; success per cycle.
-
-    Each cycle: ramp the press up (0.15 s), turn one way (0.2 s), the other way
-    (0.2 s), release (0.15 s), the tool's contact point jittered by a
-    normal sample of sigma_mm per axis in the plane normal to the screw axis.
-    A cycle succeeds when the part stays within tolerance of its settled pose
-    throughout it.
-    """
-    mj, m, d, p = sim.mj, sim.model, sim.data, sim.params
-    sim._reset()
-    for _ in range(int(p.settle_s / p.timestep)):
-        mj.mj_step(m, d)
-    com0, rot0 = sim._pose()
-    a_world = axis / np.linalg.norm(axis)
-    u = np.cross(a_world, [1.0, 0, 0]) if abs(a_world[0]) < 0.9 else np.cross(a_world, [0, 1.0, 0])
-    u /= np.linalg.norm(u)
-    v = np.cross(a_world, u)
-    results = []
-    failed = False
-    for _ in range(cycles):
-        jitter = rng.normal(0.0, sigma_mm, 2)
-        s_world = screw_mm * MM + (jitter[0] * u + jitter[1] * v) * MM
-        com, rot = sim._pose()
-        s_local = rot.T @ (s_world - com)
-        a_local = rot.T @ a_world
-        ok = True
-        for dur, f0, f1, tsign in ((0.15, 0.0, press, 0.0), (0.2, press, press, 1.0), (0.2, press, press, -1.0), (0.15, press, 0.0, 0.0)):
-            steps = max(1, int(dur / p.timestep))
-            for k in range(steps):
-                f = f0 + (f1 - f0) * (k + 1) / steps
-                com, rot = sim._pose()
-                a = rot @ a_local
-                s = com + rot @ s_local
-                d.xfrc_applied[sim.body, :3] = f * a
-                d.xfrc_applied[sim.body, 3:] = np.cross(s - com, f * a) + tsign * torque_nmm * MM * a
-                mj.mj_step(m, d)
-                if k % 20 == 0:
-                    com, rot = sim._pose()
-                    r = rot0.T @ rot
-                    tilt = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(r) - 1) / 2))))
-                    moved = float(np.linalg.norm(com - com0)) / MM
-                    if not (math.isfinite(moved) and moved < p.tol_mm and tilt < p.tol_deg):
-                        ok = False
-        d.xfrc_applied[sim.body] = 0.0
-        failed = failed or not ok
-        results.append(ok and not failed)
-    return results
-
-
-def experiments(data: dict[str, Any], mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, cycles: int = 10,
-                sigma_mm: float = 1.0, presses: tuple[float, ...] = (18.0, 25.0), torque_nmm: float = 300.0, clamp_force: float = 50.0,
-                seed: int = 0, params: SimParams | None = None) -> dict[str, Any]:
-    """The paper's experiments, simulated: repeatability per screw at each press, balloons vs a rigid clamp."""
-    p = params or SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5)))
-    base = scene_from_plan(data, None, mesh)
-    balloons = Simulator(base, p)
-    clamp = Simulator(clamp_scene(base, np.array(data["inputs"]["mesh"]["bounds_mm"], float), clamp_force), p)
-    rows: list[dict[str, Any]] = []
-    for s in data["inputs"]["screws"]:
-        row: dict[str, Any] = {"id": s["id"]}
-        for press in presses:
-            for name, sim, cf in (("balloons", balloons, 0.0), ("clamp", clamp, clamp_force)):
-                rng = np.random.default_rng([seed, int(press * 10), len(rows)])
-                ok = run_cycles(sim, np.array(s["position"], float), np.array(s["axis"], float), press, torque_nmm, cycles, sigma_mm, rng, cf)
-                row[f"{name}_{press:g}N"] = sum(ok) / len(ok)
-        rows.append(row)
-    return {
-        "note": "simulated in MuJoCo, not the paper's hardware results",
-        "cycles": cycles, "sigma_mm": sigma_mm, "torque_nmm": torque_nmm, "clamp_force_n": clamp_force, "seed": seed,
-        "presses_n": list(presses), "rows": rows,
-    }
-
-
-def render_frames(sim: Simulator, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], press: float, folder: Path,
-                  n_frames: int = 24, size: tuple[int, int] = (480, 360)) -> list[Path]:
-    """PNG frames of one screw's ramp, rendered offscreen.
-
-    Raises:
-        ConfigError: when no OpenGL context can be made (set MUJOCO_GL=egl or osmesa).
-    """
-    import matplotlib.pyplot as plt
-
-    mj = sim.mj
-    try:
-        renderer = mj.Renderer(sim.model, height=size[1], width=size[0])
-    except Exception as exc:  # no display, no EGL/OSMesa
-        raise ConfigError(f"no OpenGL context for offscreen rendering ({exc}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa") from None
-    p = sim.params
-    sim._reset()
-    for _ in range(int(p.settle_s / p.timestep)):
-        mj.mj_step(sim.model, sim.data)
-    folder.mkdir(parents=True, exist_ok=True)
-    com0, rot0 = sim._pose()
-    cam = mj.MjvCamera()
-    cam.lookat[:] = com0
-    cam.distance = 4.0 * float(np.max(np.ptp(sim.scene.contacts, axis=0))) + 0.15
-    cam.elevation, cam.azimuth = -25.0, 120.0
-    s_local = rot0.T @ (screw_mm * MM - com0)
-    a_local = rot0.T @ (axis / np.linalg.norm(axis))
-    total = int((p.ramp_s + p.hold_s) / p.timestep)
-    every = max(1, total // n_frames)
-    paths: list[Path] = []
-    for k in range(total):
-        f = press * min(1.0, (k + 1) * p.timestep / p.ramp_s)
-        com, rot = sim._pose()
-        a = rot @ a_local
-        s = com + rot @ s_local
-        sim.data.xfrc_applied[sim.body, :3] = f * a
-        sim.data.xfrc_applied[sim.body, 3:] = np.cross(s - com, f * a)
-        mj.mj_step(sim.model, sim.data)
-        if k % every == 0:
-            renderer.update_scene(sim.data, camera=cam)
-            path = folder / f"frame_{len(paths):03d}.png"
-            plt.imsave(path, renderer.render())
-            paths.append(path)
-    renderer.close()
-    return paths
+        return getattr(importlib.import_module(f"vacfix.sim.{_MOVED[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
