@@ -19,10 +19,14 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 from vacfix.cli.main import main as vacfix  # noqa: E402
-from vacfix.cli.main import sim_markdown
 from vacfix.io.plan_file import load_plan  # noqa: E402
 from vacfix.report import load_plan_mesh  # noqa: E402
-from vacfix.sim.scene import experiments, simulate_plan  # noqa: E402
+from vacfix.sim import experiments, simulate_plan  # noqa: E402
+
+try:  # the CLI's Markdown tables moved to vacfix.cli.summary
+    from vacfix.cli.summary import sim_markdown
+except ImportError:
+    from vacfix.cli.main import sim_markdown  # type: ignore[attr-defined,no-redef]
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
