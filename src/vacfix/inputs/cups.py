@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from vacfix.errors import CupModelError
+from vacfix.inputs.files import MAX_TEXT_BYTES, read_text
+from vacfix.inputs.safeyaml import check_keys, did_you_mean, number, parse_text, short
 
 
 @dataclass(frozen=True)
@@ -38,11 +39,11 @@ class CupModel:
     def __post_init__(self) -> None:
         for key in ("radius_mm", "f_max_n", "footprint_mm", "base_size_mm", "stiffness_normal_n_mm", "stiffness_tangential_n_mm"):
             value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise CupModelError(f"cup model {self.name!r}: {key} must be a positive number, got {value!r}")
         for key in ("base_height_mm", "stroke_mm"):
             value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise CupModelError(f"cup model {self.name!r}: {key} must be a number >= 0, got {value!r}")
 
     def to_dict(self) -> dict[str, Any]:
@@ -59,40 +60,72 @@ by the user's own catalogue file where they differ."""
 CATALOGUE: dict[str, CupModel] = {"sgb10": SGB10}
 
 
-def load_cup(spec: str | Path | CupModel) -> CupModel:
-    """A catalogue entry by name, or the first entry of a user's YAML file.
+CUP_FILE_KEYS = tuple(CupModel.__dataclass_fields__)
+LIMITS: dict[str, tuple[float, float, bool]] = {
+    "radius_mm": (0.0, 500.0, True),
+    "f_max_n": (0.0, 1e5, True),
+    "footprint_mm": (0.0, 1e4, True),
+    "base_height_mm": (0.0, 1e4, False),
+    "stroke_mm": (0.0, 1e4, False),
+    "base_size_mm": (0.0, 1e4, True),
+    "stiffness_normal_n_mm": (0.0, 1e6, True),
+    "stiffness_tangential_n_mm": (0.0, 1e6, True),
+}
+"""Per numeric field: (low, high, low is exclusive)."""
 
-    The YAML file holds either one mapping with the :class:`CupModel` fields,
-    or ``cups: [ {...}, ... ]`` (the first is used).
+
+def _is_file_spec(key: str) -> bool:
+    return Path(key).suffix.lower() in (".yaml", ".yml", ".json") or "/" in key or os.sep in key
+
+
+def load_cup(spec: str | Path | CupModel) -> CupModel:
+    """A catalogue entry by name, or the first entry of a user's YAML/JSON file.
+
+    The file holds either one mapping with the :class:`CupModel` fields, or
+    ``cups: [ {...}, ... ]`` (the first is used). Unknown keys, booleans or
+    text for numbers, and values out of range are errors naming the field.
+
+    Raises:
+        CupModelError: naming the file, the field and the fix.
     """
     if isinstance(spec, CupModel):
         return spec
     key = str(spec)
     if key.lower() in CATALOGUE:
         return CATALOGUE[key.lower()]
-    p = Path(key)
-    if p.suffix.lower() not in (".yaml", ".yml", ".json") or not p.exists():
+    if not _is_file_spec(key) and not Path(key).exists():
         raise CupModelError(
-            f"unknown cup model {key!r}: use one of {', '.join(sorted(CATALOGUE))} "
+            f"unknown cup model {key!r}{did_you_mean(key.lower(), CATALOGUE)}: use one of {', '.join(sorted(CATALOGUE))} "
             "or the path of a YAML file with name, radius_mm and f_max_n"
         )
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise CupModelError(f"cup file '{p}' cannot be read: {str(exc).splitlines()[0]}") from None
+    p = Path(key)
+    text = read_text(p, "cup file", "--cup", CupModelError, MAX_TEXT_BYTES)
+    data = parse_text(text, f"cup file '{p}'", "json" if p.suffix.lower() == ".json" else "yaml", CupModelError)
+    return cup_from_dict(data, f"cup file '{p}'", default_name=p.stem)
+
+
+def cup_from_dict(data: Any, source: str, default_name: str = "cup") -> CupModel:
+    """Validate parsed cup data (one mapping, or ``cups: [...]``) into a :class:`CupModel`."""
     if isinstance(data, dict) and "cups" in data:
-        data = (data["cups"] or [None])[0]
+        check_keys(data, ("cups",), source, CupModelError)
+        cups = data["cups"]
+        if not isinstance(cups, list) or not cups:
+            raise CupModelError(f"{source}: 'cups' must be a non-empty list of mappings, got {short(cups)}")
+        data = cups[0]
+        source = f"{source}, cups entry 0"
     if not isinstance(data, dict):
-        raise CupModelError(f"cup file '{p}': expected a mapping with name, radius_mm and f_max_n")
-    fields = set(CupModel.__dataclass_fields__)
-    unknown = sorted(set(data) - fields)
-    if unknown:
-        raise CupModelError(f"cup file '{p}': unknown keys {unknown}; valid keys are {sorted(fields)}")
+        raise CupModelError(f"{source}: expected a mapping with name, radius_mm and f_max_n, got {short(data)}")
+    check_keys(data, CUP_FILE_KEYS, source, CupModelError)
     missing = [k for k in ("radius_mm", "f_max_n") if k not in data]
     if missing:
-        raise CupModelError(f"cup file '{p}': missing {missing}")
-    data.setdefault("name", p.stem)
-    try:
-        return CupModel(**data)
-    except TypeError as exc:
-        raise CupModelError(f"cup file '{p}': {exc}") from None
+        raise CupModelError(f"{source}: missing {', '.join(missing)}: give the cup's suction radius (mm) and limit (N)")
+    name = data.get("name", default_name)
+    if not isinstance(name, (str, int)) or isinstance(name, bool) or not str(name).strip():
+        raise CupModelError(f"{source}: name must be text, got {short(name)}")
+    values: dict[str, Any] = {"name": str(name).strip()}
+    for field_name, value in data.items():
+        if field_name == "name":
+            continue
+        lo, hi, lo_open = LIMITS[field_name]
+        values[field_name] = number(value, source, field_name, CupModelError, lo=lo, hi=hi, lo_open=lo_open)
+    return CupModel(**values)
