@@ -1,15 +1,23 @@
 """vacfix: plan vacuum fixtures of balloon suction cups for robotic disassembly.
 
 The Python API comes first; the ``vacfix`` command is a thin layer on top.
+
+Importing the package is cheap: each public name is imported from its module
+on first use (``vacfix.plan``, ``vacfix.load_mesh``, ...), so the command line
+answers ``--help`` and bad options without loading numpy, scipy, trimesh,
+matplotlib or numba. The error classes and :class:`Config` are light and
+imported at once.
 """
 
 from __future__ import annotations
 
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
 
-from vacfix.candidates import find_candidates
-from vacfix.candidates.raycast import VerticalRayCaster
-from vacfix.candidates.record import StageRecord
 from vacfix.config import Config
 from vacfix.errors import (
     ConfigError,
@@ -21,11 +29,62 @@ from vacfix.errors import (
     ScrewFileError,
     VacfixError,
 )
-from vacfix.inputs.cups import SGB10, CupModel, load_cup
-from vacfix.inputs.mesh import PosedMesh, load_mesh
-from vacfix.inputs.screws import Screw, ScrewFile, load_screws
-from vacfix.io.plan_file import load_plan
-from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
+
+if TYPE_CHECKING:
+    from vacfix.candidates import find_candidates
+    from vacfix.candidates.raycast import VerticalRayCaster
+    from vacfix.candidates.record import StageRecord
+    from vacfix.inputs.cups import SGB10, CupModel, load_cup
+    from vacfix.inputs.mesh import PosedMesh, load_mesh
+    from vacfix.inputs.screws import Screw, ScrewFile, load_screws
+    from vacfix.io.plan_file import load_plan
+    from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
+
+_LAZY = {
+    "find_candidates": "vacfix.candidates",
+    "VerticalRayCaster": "vacfix.candidates.raycast",
+    "StageRecord": "vacfix.candidates.record",
+    "SGB10": "vacfix.inputs.cups",
+    "CupModel": "vacfix.inputs.cups",
+    "load_cup": "vacfix.inputs.cups",
+    "PosedMesh": "vacfix.inputs.mesh",
+    "load_mesh": "vacfix.inputs.mesh",
+    "Screw": "vacfix.inputs.screws",
+    "ScrewFile": "vacfix.inputs.screws",
+    "load_screws": "vacfix.inputs.screws",
+    "load_plan": "vacfix.io.plan_file",
+    "Configuration": "vacfix.plan",
+    "Module": "vacfix.plan",
+    "Plan": "vacfix.plan",
+    "ScrewVerdict": "vacfix.plan",
+    "plan": "vacfix.plan",
+}
+"""Public name -> the module it is imported from on first use."""
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'vacfix' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps ``vacfix.plan`` the function when the submodule of the same name is imported."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "plan" and isinstance(value, types.ModuleType) and hasattr(value, "plan"):
+            value = value.plan
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "SGB10",
