@@ -1,4 +1,4 @@
-"""The ``vacfix`` command line."""
+"""The ``vacfix`` command line (``vacfix.cli:main``)."""
 
 from vacfix.cli.main import main
 
