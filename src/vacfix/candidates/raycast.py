@@ -21,10 +21,31 @@ canonical (lexicographically sorted) endpoint order, so two triangles
 sharing an edge compute bit-identical values of opposite sign, exactly zero
 at the edge's endpoints. Triangles whose projection has zero area (vertical
 walls) are never hit themselves.
+
+Cost. Which (triangle, ray) pairs get the edge test is decided by scan
+conversion, so a triangle costs about the rays it covers, however large:
+
+- ``cast_grid`` (the step-1 grid) walks each triangle's rows j and, per row,
+  only the columns i0..i1 that the triangle's edges cut from it;
+- ``cast_points`` (arbitrary rays: the seal ring, ...) sorts the rays into
+  horizontal strips about one ray spacing high and by x within a strip;
+  each triangle is sliced by the strips it spans, and the rays of a strip
+  inside the slice's x-range are one contiguous run of the sorted rays.
+  Memory is O(faces + rays) plus a bounded batch of pairs; nothing is sized
+  by the area of the faces.
+
+Exactness. The row (or strip) slice of a triangle is widened by a margin
+(``_MARGIN_REL`` of the coordinates' magnitude, far above the rounding of
+the edge functions) and every candidate pair is decided by the same closed
+edge-function test. So the hits are those an exhaustive test of every
+(triangle, ray) pair gives, bit for bit. Needle triangles (an XY angle below
+``_NEEDLE_SIN``), near which rounding reaches farther, fall back to their
+bounding box.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,8 +54,20 @@ from numpy.typing import NDArray
 MERGE_TOL = 1e-7
 """Hits of one ray closer than this in z (mm) are one hit (a shared edge or vertex)."""
 
-_PAIR_CHUNK = 4_000_000
-"""Point-triangle pairs tested per batch; bounds memory at a few hundred MB."""
+_PAIR_CHUNK = 1 << 20
+"""Point-triangle pairs tested per batch: temporaries of a few MB, which the
+allocator reuses instead of paging in fresh memory for every batch."""
+
+_SLICE_CHUNK = 1 << 18
+"""Triangle rows (or strips) sliced per batch."""
+
+_MARGIN_REL = 1e-9
+"""Widening of each slice, relative to the largest |coordinate| (+1 mm). The
+edge functions round at ~1e-15 of it, so no hit can fall outside."""
+
+_NEEDLE_SIN = 1e-4
+"""Triangles whose smallest XY angle has a smaller sine use their bounding box:
+near such a tip rounding reaches ~1/sin times farther than elsewhere."""
 
 
 @dataclass(frozen=True)
@@ -106,49 +139,77 @@ class VerticalRayCaster:
     """
 
     def __init__(self, vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> None:
-        tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]  # (F, 3, 3)
-        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-        area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        vertices = np.asarray(vertices, dtype=np.float64)
+        faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+        col = [np.ascontiguousarray(vertices[:, d]) for d in range(3)]
+        area2 = np.empty(faces.shape[0])
+        for block in _blocks(faces.shape[0]):
+            x, y = (c[faces[block].T] for c in col[:2])  # (3, B) per corner a, b, c
+            area2[block] = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0])
         keep = area2 != 0.0
-        self.n_faces_total = int(tri.shape[0])
+        self.n_faces_total = int(faces.shape[0])
         self.face_index: NDArray[np.int64] = np.flatnonzero(keep)
         """(F',) original index of each face that has a non-zero XY projection."""
-        tri = tri[keep]
         area2 = area2[keep]
+        n = self.face_index.shape[0]
         # Orient every projection counter-clockwise; remember the 3D facing.
         self.facing_down: NDArray[np.bool_] = area2 < 0
-        ccw = tri.copy()
-        ccw[self.facing_down, 1], ccw[self.facing_down, 2] = tri[self.facing_down, 2], tri[self.facing_down, 1]
-        # Directed edges u->v, opposite vertex order (a, b, c): bc, ca, ab.
-        u = ccw[:, [1, 2, 0], :2]  # (F', 3, 2)
-        v = ccw[:, [2, 0, 1], :2]
-        swap = (u[..., 0] > v[..., 0]) | ((u[..., 0] == v[..., 0]) & (u[..., 1] > v[..., 1]))
-        start = np.where(swap[..., None], v, u)  # canonical start (F', 3, 2)
-        end = np.where(swap[..., None], u, v)  # canonical end
-        # Per edge column e: start point, canonical direction, orientation sign, ownership.
-        self._px = np.ascontiguousarray(start[..., 0].T)  # (3, F')
-        self._py = np.ascontiguousarray(start[..., 1].T)
-        self._dx = np.ascontiguousarray((end[..., 0] - start[..., 0]).T)
-        self._dy = np.ascontiguousarray((end[..., 1] - start[..., 1]).T)
-        self._sign = np.ascontiguousarray(np.where(swap, -1.0, 1.0).T)
-        self._z = np.ascontiguousarray(ccw[:, :, 2].T)  # (3, F') z of a, b, c
-        self._zmin = tri[:, :, 2].min(axis=1)  # (F',)
-        self.lo = tri[:, :, :2].min(axis=1)  # (F', 2)
-        self.hi = tri[:, :, :2].max(axis=1)
-        self._buckets: tuple[float, NDArray[np.float64], int, int, NDArray[np.int64], NDArray[np.int64]] | None = None
+        # Per edge row e (bc, ca, ab: opposite corner a, b, c): canonical start p and end q,
+        # the sign that restores the counter-clockwise direction, and the corner heights.
+        self._px, self._py, self._qx, self._qy, self._z = (np.empty((3, n)) for _ in range(5))
+        self._sign = np.empty((3, n), dtype=np.int8)
+        self._zmin, self._xlo, self._xhi, self._ylo, self._yhi = (np.empty(n) for _ in range(5))
+        self._needle: NDArray[np.bool_] = np.empty(n, dtype=bool)
+        """(F',) triangles scanned by their bounding box instead of their slices."""
+        for block in _blocks(n):
+            x, y, z = (c[faces[self.face_index[block]].T] for c in col)  # (3, B)
+            down = self.facing_down[block]
+            for w in (x, y, z):
+                w[1, down], w[2, down] = w[2, down], w[1, down]
+            # Directed edges u -> v: b -> c, c -> a, a -> b.
+            ux, uy, vx, vy = x[[1, 2, 0]], y[[1, 2, 0]], x[[2, 0, 1]], y[[2, 0, 1]]
+            swap = (ux > vx) | ((ux == vx) & (uy > vy))
+            self._px[:, block] = np.where(swap, vx, ux)
+            self._py[:, block] = np.where(swap, vy, uy)
+            self._qx[:, block] = np.where(swap, ux, vx)
+            self._qy[:, block] = np.where(swap, uy, vy)
+            self._sign[:, block] = np.where(swap, -1, 1)
+            self._z[:, block] = z
+            self._zmin[block] = z.min(axis=0)
+            self._xlo[block], self._xhi[block] = x.min(axis=0), x.max(axis=0)
+            self._ylo[block], self._yhi[block] = y.min(axis=0), y.max(axis=0)
+            # Smallest XY angle: sin = |area2| / (product of its two edges' lengths), largest product.
+            len2 = (vx - ux) ** 2 + (vy - uy) ** 2  # (3, B) squared lengths of bc, ca, ab
+            longest_pair = np.maximum(np.maximum(len2[1] * len2[2], len2[2] * len2[0]), len2[0] * len2[1])
+            self._needle[block] = np.abs(area2[block]) < _NEEDLE_SIN * np.sqrt(longest_pair)
+        reach = max(np.abs(self._xlo).max(), np.abs(self._xhi).max(), np.abs(self._ylo).max(), np.abs(self._yhi).max()) if n else 0.0
+        self._scale = 1.0 + float(reach)
+
+    @property
+    def lo(self) -> NDArray[np.float64]:
+        """(F', 2) XY minimum corner of each face that a ray can hit."""
+        return np.column_stack([self._xlo, self._ylo])
+
+    @property
+    def hi(self) -> NDArray[np.float64]:
+        """(F', 2) XY maximum corner of each face that a ray can hit."""
+        return np.column_stack([self._xhi, self._yhi])
 
     @property
     def n_faces(self) -> int:
         """Faces with a non-zero XY projection (the only ones a ray can hit)."""
         return int(self.face_index.shape[0])
 
+    def _margin(self, query_scale: float) -> float:
+        """Widening (mm) of every slice, for rays whose coordinates reach query_scale."""
+        return _MARGIN_REL * (self._scale + query_scale)
+
     def _test(
         self, f: NDArray[np.int64], px: NDArray[np.float64], py: NDArray[np.float64]
     ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """Pairs (face f[k], point k) that hit (closed triangles), and their heights.
 
-        Edges are tested one at a time on the survivors of the previous one,
-        since most pairs from a bucket fail the first or second edge.
+        Edges are tested one at a time on the survivors of the previous one.
 
         Returns:
             hit: (H,) indices k of the hitting pairs; z: (H,) hit heights.
@@ -159,7 +220,8 @@ class VerticalRayCaster:
             fk = f[k]
             # Canonical-order edge function: bit-identical (up to sign) for both
             # triangles sharing the edge, and exactly zero at its endpoints.
-            e = (self._dx[col, fk] * (py[k] - self._py[col, fk]) - self._dy[col, fk] * (px[k] - self._px[col, fk]))
+            sx, sy = self._px[col, fk], self._py[col, fk]
+            e = (self._qx[col, fk] - sx) * (py[k] - sy) - (self._qy[col, fk] - sy) * (px[k] - sx)
             e *= self._sign[col, fk]
             ok = e >= 0
             k = k[ok]
@@ -168,6 +230,33 @@ class VerticalRayCaster:
         e_bc, e_ca, e_ab = e_all
         z = (e_bc * self._z[0, fk] + e_ca * self._z[1, fk] + e_ab * self._z[2, fk]) / (e_bc + e_ca + e_ab)
         return k, z
+
+    def _slice_x(
+        self, f: NDArray[np.int64], ya: NDArray[np.float64], yb: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """x-range of triangle f[k] cut to the band ya[k] <= y <= yb[k]; (+inf, -inf) when they miss.
+
+        The cut is a convex polygon whose corners lie on the triangle's edges,
+        so its x-range is that of the edges clipped to the band.
+        """
+        xl = np.full(f.shape[0], np.inf)
+        xr = np.full(f.shape[0], -np.inf)
+        for col in range(3):
+            sx, sy = self._px[col, f], self._py[col, f]
+            ex, ey = self._qx[col, f], self._qy[col, f]
+            dy = ey - sy
+            y0 = np.maximum(ya, np.minimum(sy, ey))
+            y1 = np.minimum(yb, np.maximum(sy, ey))
+            meets = y0 <= y1
+            flat = dy == 0.0  # a horizontal edge in the band: all of it
+            safe = np.where(flat, 1.0, dy)
+            t0 = np.where(flat, 0.0, np.clip((y0 - sy) / safe, 0.0, 1.0))
+            t1 = np.where(flat, 1.0, np.clip((y1 - sy) / safe, 0.0, 1.0))
+            x0 = sx + t0 * (ex - sx)
+            x1 = sx + t1 * (ex - sx)
+            xl = np.where(meets, np.minimum(xl, np.minimum(x0, x1)), xl)
+            xr = np.where(meets, np.maximum(xr, np.maximum(x0, x1)), xr)
+        return xl, xr
 
     def _collect(
         self,
@@ -203,79 +292,112 @@ class VerticalRayCaster:
         return Hits(ray=ray, z=z, face=face, facing_down=down)
 
     def cast_grid(self, grid: GridSpec) -> Hits:
-        """Every hit of every grid ray; ``Hits.ray`` is the flat index i * ny + j."""
+        """Every hit of every grid ray; ``Hits.ray`` is the flat index i * ny + j.
+
+        Each triangle is scanned row by row over the grid points its edges
+        enclose (see the module docstring), within its bounding box.
+        """
+        if self.n_faces == 0:
+            return self._finish([])
         eps = 1e-7
-        i0 = np.maximum(np.ceil((self.lo[:, 0] - grid.x0) / grid.step - eps), 0).astype(np.int64)
-        i1 = np.minimum(np.floor((self.hi[:, 0] - grid.x0) / grid.step + eps), grid.nx - 1).astype(np.int64)
-        j0 = np.maximum(np.ceil((self.lo[:, 1] - grid.y0) / grid.step - eps), 0).astype(np.int64)
-        j1 = np.minimum(np.floor((self.hi[:, 1] - grid.y0) / grid.step + eps), grid.ny - 1).astype(np.int64)
-        ni = np.maximum(i1 - i0 + 1, 0)
-        nj = np.maximum(j1 - j0 + 1, 0)
-        count = ni * nj
+        i0 = np.maximum(np.ceil((self._xlo - grid.x0) / grid.step - eps), 0).astype(np.int64)
+        i1 = np.minimum(np.floor((self._xhi - grid.x0) / grid.step + eps), grid.nx - 1).astype(np.int64)
+        j0 = np.maximum(np.ceil((self._ylo - grid.y0) / grid.step - eps), 0).astype(np.int64)
+        j1 = np.minimum(np.floor((self._yhi - grid.y0) / grid.step + eps), grid.ny - 1).astype(np.int64)
+        n_rows = np.maximum(j1 - j0 + 1, 0)
+        reach = max(abs(grid.x0), abs(grid.y0), abs(grid.x0 + grid.nx * grid.step), abs(grid.y0 + grid.ny * grid.step))
+        m = self._margin(reach)
         parts = []
-        for faces in _chunks_by_count(count, _PAIR_CHUNK):
-            c = count[faces]
-            pair_face = np.repeat(faces, c)
-            local = np.arange(pair_face.shape[0]) - np.repeat(np.cumsum(c) - c, c)
-            di, dj = np.divmod(local, nj[pair_face])
-            gi = i0[pair_face] + di
-            gj = j0[pair_face] + dj
-            px = grid.x0 + gi * grid.step
-            py = grid.y0 + gj * grid.step
-            parts.append(self._collect(pair_face, gi * grid.ny + gj, px, py))
+        for faces in _chunks_by_count(n_rows, _SLICE_CHUNK):
+            owner, local = _expand(n_rows[faces])
+            f = faces[owner]  # (R,) face of each face-row
+            gj = j0[f] + local
+            y = _coord(grid.y0, gj, grid.step)
+            xl, xr = self._slice_x(f, y - m, y + m)
+            c0 = np.ceil(np.clip((xl - m - grid.x0) / grid.step, -1.0, grid.nx)).astype(np.int64)
+            c1 = np.floor(np.clip((xr + m - grid.x0) / grid.step, -1.0, grid.nx)).astype(np.int64)
+            needle = self._needle[f]
+            c0 = np.where(needle, i0[f], np.maximum(c0, i0[f]))
+            c1 = np.where(needle, i1[f], np.minimum(c1, i1[f]))
+            count = np.maximum(c1 - c0 + 1, 0)
+            for rows in _chunks_by_count(count, _PAIR_CHUNK):
+                k, di = _expand(count[rows])
+                row = rows[k]
+                gi = c0[row] + di
+                pj = gj[row]
+                px, py = _coord(grid.x0, gi, grid.step), _coord(grid.y0, pj, grid.step)
+                parts.append(self._collect(f[row], gi * grid.ny + pj, px, py))
         return self._finish(parts)
 
-    def _bucket_index(self) -> tuple[float, NDArray[np.float64], int, int, NDArray[np.int64], NDArray[np.int64]]:
-        """A uniform 2D bucket grid over the faces' projections (CSR)."""
-        if self._buckets is None:
-            lo = self.lo.min(axis=0) if self.n_faces else np.zeros(2)
-            hi = self.hi.max(axis=0) if self.n_faces else np.ones(2)
-            ext = np.maximum(hi - lo, 1e-9)
-            # Buckets of about a third of a typical face: each face registers in
-            # ~16 buckets, each query meets few faces beyond those it is in.
-            typical = float(np.median(np.max(self.hi - self.lo, axis=1))) if self.n_faces else 1.0
-            size = max(typical / 3.0, 1e-6)
-            size = max(size, float(np.sqrt(ext[0] * ext[1] / 4e6)))  # at most ~4M buckets
-            nbx = int(ext[0] // size) + 1
-            nby = int(ext[1] // size) + 1
-            b0 = np.floor((self.lo - lo) / size).astype(np.int64)
-            b1 = np.floor((self.hi - lo) / size).astype(np.int64)
-            nbi = b1[:, 0] - b0[:, 0] + 1
-            nbj = b1[:, 1] - b0[:, 1] + 1
-            count = nbi * nbj
-            face = np.repeat(np.arange(self.n_faces), count)
-            local = np.arange(face.shape[0]) - np.repeat(np.cumsum(count) - count, count)
-            di, dj = np.divmod(local, nbj[face])
-            bucket = (b0[face, 0] + di) * nby + (b0[face, 1] + dj)
-            order = np.argsort(bucket, kind="stable")
-            start = np.searchsorted(bucket[order], np.arange(nbx * nby + 1))
-            self._buckets = (size, lo, nbx, nby, start.astype(np.int64), face[order])
-        return self._buckets
+    def _point_pairs(
+        self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None
+    ) -> Iterator[tuple[NDArray[np.int64], NDArray[np.int64]]]:
+        """Batches of candidate pairs (face, ray) for rays at xy, a superset of the hits.
+
+        The rays are sorted into horizontal strips of height ``c`` (about one
+        ray spacing) and by x within a strip, under one int64 key; a triangle
+        meets, in each occupied strip it spans, the run of keys inside its
+        slice's x-range.
+        """
+        n = xy.shape[0]
+        q_lo, q_hi = xy.min(axis=0), xy.max(axis=0)
+        m = self._margin(float(np.abs(xy).max()))
+        near = (self._xhi >= q_lo[0] - m) & (self._xlo <= q_hi[0] + m) & (self._yhi >= q_lo[1] - m) & (self._ylo <= q_hi[1] + m)
+        if z_max is not None:
+            # Faces wholly above every ray's z_max cannot matter.
+            near &= self._zmin <= np.max(z_max)
+        faces = np.flatnonzero(near)
+        if faces.size == 0:
+            return
+        width, height = float(q_hi[0] - q_lo[0]), float(q_hi[1] - q_lo[1])
+        c = max(float(np.sqrt(width * height / n)), max(width, height) / n, 1e-6 * self._scale)
+        x_res = max(width, c) / 2.0**31  # x quantised to 31 bits within a strip
+        strip = np.floor((xy[:, 1] - q_lo[1]) / c).astype(np.int64)
+        key = (strip << 32) + np.floor((xy[:, 0] - q_lo[0]) / x_res).astype(np.int64)
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        occupied = np.unique(key >> 32)
+        top = float(occupied[-1]) + 1.0
+        r0 = np.floor(np.clip((self._ylo[faces] - m - q_lo[1]) / c, -1.0, top)).astype(np.int64)
+        r1 = np.floor(np.clip((self._yhi[faces] + m - q_lo[1]) / c, -1.0, top)).astype(np.int64)
+        u0 = np.searchsorted(occupied, r0, side="left")
+        n_strips = np.searchsorted(occupied, r1, side="right") - u0
+        last_col = 2.0**32 - 1.0
+        for chunk in _chunks_by_count(n_strips, _SLICE_CHUNK):
+            owner, local = _expand(n_strips[chunk])
+            f = faces[chunk[owner]]  # (S,) face of each face-strip
+            s = occupied[u0[chunk[owner]] + local]
+            xl, xr = self._slice_x(f, q_lo[1] + s * c - m, q_lo[1] + (s + 1) * c + m)
+            needle = self._needle[f]
+            xl = np.where(needle, self._xlo[f], xl)
+            xr = np.where(needle, self._xhi[f], xr)
+            k0 = np.floor(np.clip((xl - m - q_lo[0]) / x_res, 0.0, last_col)).astype(np.int64)
+            k1 = np.floor(np.clip((xr + m - q_lo[0]) / x_res, -1.0, last_col)).astype(np.int64)
+            begin = np.searchsorted(key, (s << 32) + k0, side="left")
+            count = np.maximum(np.searchsorted(key, (s << 32) + k1, side="right") - begin, 0)
+            for rows in _chunks_by_count(count, _PAIR_CHUNK):
+                k, offset = _expand(count[rows])
+                pair_face = f[rows[k]]
+                pair_ray = order[begin[rows[k]] + offset]
+                if z_max is not None:
+                    low = self._zmin[pair_face] <= z_max[pair_ray]
+                    pair_face, pair_ray = pair_face[low], pair_ray[low]
+                yield pair_face, pair_ray
 
     def cast_points(self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None = None) -> Hits:
         """Every hit of a +Z ray at each (x, y); ``Hits.ray`` indexes ``xy``.
 
         With ``z_max`` (one per ray), faces lying wholly above it are skipped:
-        every hit at or below z_max is still found.
+        every hit at or below z_max is still found. Rays at non-finite (x, y)
+        miss.
         """
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        xy, z_max, index = self._finite_rays(xy, z_max)
         if self.n_faces == 0 or xy.shape[0] == 0:
             return self._finish([])
-        size, lo, nbx, nby, start, face_sorted = self._bucket_index()
-        bxy = np.floor((xy - lo) / size).astype(np.int64)
-        valid = (bxy[:, 0] >= 0) & (bxy[:, 0] < nbx) & (bxy[:, 1] >= 0) & (bxy[:, 1] < nby)
-        bucket = np.where(valid, bxy[:, 0] * nby + bxy[:, 1], 0)
-        count = np.where(valid, start[bucket + 1] - start[bucket], 0)
-        parts = []
-        for rays in _chunks_by_count(count, _PAIR_CHUNK):
-            c = count[rays]
-            pair_ray = np.repeat(rays, c)
-            local = np.arange(pair_ray.shape[0]) - np.repeat(np.cumsum(c) - c, c)
-            pair_face = face_sorted[start[bucket[pair_ray]] + local]
-            if z_max is not None:
-                low = self._zmin[pair_face] <= z_max[pair_ray]
-                pair_face, pair_ray = pair_face[low], pair_ray[low]
-            parts.append(self._collect(pair_face, pair_ray, xy[pair_ray, 0], xy[pair_ray, 1]))
+        parts = [
+            self._collect(pair_face, index[pair_ray], xy[pair_ray, 0], xy[pair_ray, 1])
+            for pair_face, pair_ray in self._point_pairs(xy, z_max)
+        ]
         return self._finish(parts)
 
     def first_hit_z(self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
@@ -283,12 +405,51 @@ class VerticalRayCaster:
 
         With ``z_max``, a ray whose lowest hit is above its z_max may report
         +inf or any hit above z_max (callers only ask whether it is below).
+        The same as the lowest of ``cast_points``'s hits, without sorting them.
         """
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        hits = self.cast_points(xy, z_max)
-        out = np.full(xy.shape[0], np.inf)
-        np.minimum.at(out, hits.ray, hits.z)
+        n_all = np.asarray(xy).reshape(-1, 2).shape[0]
+        out = np.full(n_all, np.inf)
+        xy, z_max, index = self._finite_rays(xy, z_max)
+        if self.n_faces == 0 or xy.shape[0] == 0:
+            return out
+        for pair_face, pair_ray in self._point_pairs(xy, z_max):
+            k, z = self._test(pair_face, xy[pair_ray, 0], xy[pair_ray, 1])
+            np.minimum.at(out, index[pair_ray[k]], z)
         return out
+
+    @staticmethod
+    def _finite_rays(
+        xy: NDArray[np.float64], z_max: NDArray[np.float64] | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.int64]]:
+        """The rays at finite (x, y), their z_max, and their index among all rays."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        zm = None if z_max is None else np.broadcast_to(np.asarray(z_max, dtype=np.float64), (xy.shape[0],))
+        ok = np.all(np.isfinite(xy), axis=1)
+        if ok.all():
+            return xy, zm, np.arange(xy.shape[0])
+        index = np.flatnonzero(ok)
+        return xy[index], None if zm is None else zm[index], index
+
+
+def _coord(origin: float, index: NDArray[np.int64], step: float) -> NDArray[np.float64]:
+    """Grid coordinates origin + index * step, computed as :meth:`GridSpec.ray_xy` does."""
+    return np.asarray(origin + index * step, dtype=np.float64)
+
+
+def _blocks(n: int, size: int = 1 << 16) -> list[slice]:
+    """Consecutive slices of at most ``size`` covering 0..n-1 (cache-sized set-up work)."""
+    return [slice(start, min(n, start + size)) for start in range(0, n, size)]
+
+
+def _expand(count: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Runs of the given lengths: the run of each element and its place in the run.
+
+    Returns:
+        owner: (sum(count),) k repeated count[k] times; local: (sum(count),) 0..count[k]-1.
+    """
+    owner = np.repeat(np.arange(count.shape[0]), count)
+    local = np.arange(owner.shape[0]) - np.repeat(np.cumsum(count) - count, count)
+    return owner, local
 
 
 def _chunks_by_count(count: NDArray[np.int64], budget: int) -> list[NDArray[np.int64]]:
