@@ -8,7 +8,15 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-_ROWS_PER_CHUNK = 32_768
+_ROWS_PER_CHUNK = 4_096
+"""Points per batch of covariances: (c, K, 3) temporaries of a few MB, reused, not paged in anew."""
+
+_KNN_ROWS_PER_CHUNK = 16_384
+"""Points per batch of k-NN queries."""
+
+_KNN_EXTRA = 16
+"""Neighbours queried beyond k; a tie at the k-th distance reaching the last one is queried again
+with 4x as many. On a regular grid up to ~16 points share a distance, so one query settles almost all."""
 
 KnnTies = Literal["index", "include"]
 
@@ -34,31 +42,37 @@ def knn_neighbourhoods(
     n = points.shape[0]
     k = min(k, n)
     tree = cKDTree(points)
+    columns = [np.ascontiguousarray(points[:, d]) for d in range(3)]
     parts: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]] = []
-    pending = np.arange(n)
-    extra = 8
     width = k
-    while pending.size:
-        kq = min(n, k + extra)
-        _, idx = tree.query(points[pending], k=kq, workers=-1)
-        idx = np.asarray(idx, dtype=np.int64).reshape(pending.size, kq)
-        # Exact squared distances from the coordinates, so equal distances compare equal.
-        d2 = np.sum((points[idx] - points[pending][:, None, :]) ** 2, axis=2)  # (P, kq)
-        order = np.lexsort((idx, d2), axis=1)
-        idx = np.take_along_axis(idx, order, axis=1)
-        d2 = np.take_along_axis(d2, order, axis=1)
-        # A tie at the k-th distance that reaches the last queried neighbour may hide more.
-        unsure = (d2[:, k - 1] == d2[:, kq - 1]) & (kq < n)
-        if ties == "index":
-            member = np.zeros_like(idx, dtype=bool)
-            member[:, :k] = True
-        else:
-            member = d2 <= d2[:, k - 1 : k]
-        done = ~unsure
-        parts.append((pending[done], idx[done], member[done]))
-        width = max(width, kq)
-        pending = pending[unsure]
-        extra *= 4
+    for start in range(0, n, _KNN_ROWS_PER_CHUNK):
+        pending = np.arange(start, min(n, start + _KNN_ROWS_PER_CHUNK))
+        extra = _KNN_EXTRA
+        while pending.size:
+            kq = min(n, k + extra)
+            _, idx = tree.query(points[pending], k=kq, workers=-1)
+            idx = np.asarray(idx, dtype=np.int64).reshape(pending.size, kq)
+            # Exact squared distances from the coordinates, so equal distances compare equal
+            # (summed x, y, z in that order, as np.sum over the coordinate axis does).
+            d2 = np.zeros(idx.shape)  # (P, kq)
+            for column in columns:
+                diff = column[idx] - column[pending][:, None]
+                d2 += diff * diff
+            order = np.lexsort((idx, d2), axis=1)
+            idx = np.take_along_axis(idx, order, axis=1)
+            d2 = np.take_along_axis(d2, order, axis=1)
+            # A tie at the k-th distance that reaches the last queried neighbour may hide more.
+            unsure = (d2[:, k - 1] == d2[:, kq - 1]) & (kq < n)
+            if ties == "index":
+                member = np.zeros_like(idx, dtype=bool)
+                member[:, :k] = True
+            else:
+                member = d2 <= d2[:, k - 1 : k]
+            done = ~unsure
+            parts.append((pending[done], idx[done], member[done]))
+            width = max(width, kq)
+            pending = pending[unsure]
+            extra *= 4
     out_idx = np.zeros((n, width), dtype=np.int64)
     out_mem = np.zeros((n, width), dtype=bool)
     for which, idx_part, mem_part in parts:
