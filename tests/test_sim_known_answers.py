@@ -62,7 +62,9 @@ def test_settled_sink_is_the_weight_over_three_normal_springs(sim):
     assert np.linalg.norm(ref.com[:2] - COM_MM[:2] * MM) / MM < 0.01 * expected + 1e-6  # straight down
 
 
-def test_sideways_push_slides_at_the_friction_budget_with_the_vacuum(sim):
+@pytest.mark.parametrize("suction", ["centre", "adhesion"])
+def test_sideways_push_slides_at_the_friction_budget_with_the_vacuum(suction):
+    sim = Simulator(triangle_scene(), SimParams(mu=MU, suction=suction))
     expected = MU * (MASS * gravity(sim) + 3 * CUP.f_max_n)  # mu sum_j (N_j + f_max), N_j = m g / 3
     got = slow_ramp(sim, np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), expected)  # in the cups' plane: no moment
     assert got == pytest.approx(expected, rel=0.10)
@@ -75,14 +77,19 @@ def test_without_the_vacuum_the_friction_budget_is_the_weight():
     assert got == pytest.approx(expected, rel=0.10)
 
 
-def test_upward_pull_at_the_com_pulls_off_at_weight_plus_suction(sim):
+@pytest.mark.parametrize("suction, seal_loss", [("centre", True), ("adhesion", True), ("centre", False)])
+def test_upward_pull_at_the_com_pulls_off_at_weight_plus_suction(suction, seal_loss):
+    """(Without the seal watch the centre pull still ends when no ring sphere touches: the cup is off the part.)"""
+    sim = Simulator(triangle_scene(), SimParams(mu=MU, suction=suction, seal_loss=seal_loss))
     expected = MASS * gravity(sim) + 3 * CUP.f_max_n
     got = slow_ramp(sim, COM_MM, np.array([0.0, 0.0, 1.0]), expected)
     assert got == pytest.approx(expected, rel=0.10)
 
 
-def test_contact_normal_force_is_spring_force_plus_suction(sim):
-    """Where the friction budget mu (N + f_max) comes from: MuJoCo's contact normal force carries the adhesion."""
+@pytest.mark.parametrize("suction", ["centre", "adhesion"])
+def test_contact_normal_force_is_spring_force_plus_suction(suction):
+    """Where the friction budget mu (N + f_max) comes from: MuJoCo's contact normal force carries the vacuum."""
+    sim = Simulator(triangle_scene(), SimParams(mu=MU, suction=suction))
     sim.settle()
     force = np.zeros(6)
     per_cup = np.zeros(3)
@@ -135,16 +142,17 @@ def judge_first_peel(scene: Scene, g: float, screw_mm: np.ndarray, axis: np.ndar
     return float(presses[first]), int(np.argmin(margin[first]))
 
 
+@pytest.mark.parametrize("suction", ["centre", "adhesion"])
 @pytest.mark.parametrize("screw_mm, axis", [
     (np.array([-80.0, 0.0, 30.0]), np.array([0.0, 0.0, -1.0])),  # press far outside: the far cup peels, then the part tips
     (np.array([-20.0, 0.0, 15.0]), np.array([0.0, 0.0, 1.0])),  # off-centre pull
 ])
-def test_first_ring_opens_at_the_judges_peel_limit(screw_mm, axis):
+def test_first_ring_opens_at_the_judges_peel_limit(screw_mm, axis, suction):
     pts = np.array([[-40.0, -20, 0], [40, -20, 0], [0, 25, 0]])
     e = np.array([0.1, 0.06, 0.03])
     inertia = MASS / 12 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
     scene = scene_from_contacts(MASS, COM_MM, inertia, pts, np.tile([0, 0, 1.0], (3, 1)), CUP)
-    sim = Simulator(scene, SimParams(mu=MU))
+    sim = Simulator(scene, SimParams(mu=MU, suction=suction))
     expected, cup = judge_first_peel(scene, gravity(sim), screw_mm, axis)
     ref = sim.settle()
     tr = sim.press(PressLoad(screw_mm, axis), [Segment(3.0, 60.0)], ref)
@@ -156,3 +164,27 @@ def test_first_ring_opens_at_the_judges_peel_limit(screw_mm, axis):
     assert lost[cup] - lost[first] < 0.02  # the judge's cup is (among) the first to open
     # the part fails right after: MuJoCo's failure is the limit the judge names
     assert tr.first_exceed_press(TOL_MM, TOL_DEG) == pytest.approx(expected, rel=0.10)
+
+
+def test_two_cup_tilt_threshold_is_the_linear_springs():
+    """Two cups on the x axis, a press beside their line: only the bending springs k_n r^2/2 resist the rocking,
+    slowly enough (about 100 rad/s) that the threshold needs the slow second ramp to be within 10 %."""
+    pts = np.array([[-40.0, 0.0, 0.0], [40.0, 0.0, 0.0]])
+    com = np.array([0.0, 0.0, 3.0])  # low COM: gravity's tipping moment is under 1 % of the bending stiffness
+    e = np.array([0.1, 0.06, 0.03])
+    inertia = MASS / 12 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
+    scene = scene_from_contacts(MASS, com, inertia, pts, np.tile([0, 0, 1.0], (2, 1)), CUP)
+    sim = Simulator(scene, SimParams(mu=MU))
+    screw, axis = np.array([0.0, 20.0, 3.0]), np.array([0.0, 0.0, -1.0])
+    r, k_n, k_t = scene.radius, scene.k_normal, scene.k_tangential
+    d = np.diag([k_t, k_t, k_n, k_n * r**2 / 2, k_n * r**2 / 2, k_t * r**2])
+    k = np.zeros((6, 6))
+    for p in scene.contacts:
+        gj = np.eye(6)
+        gj[:3, 3:] = -skew(p - scene.com)
+        k += gj.T @ d @ gj
+    per_newton = np.linalg.solve(k, np.r_[axis, np.cross(screw * MM - scene.com, axis)])
+    expected = np.radians(TOL_DEG) / np.linalg.norm(per_newton[3:])  # the press that turns it by 1 degree
+    assert np.linalg.norm(per_newton[:3]) * expected / MM < TOL_MM  # (it tilts before it moves)
+    got = sim.threshold(screw, axis, 0.0)
+    assert got == pytest.approx(expected, rel=0.10)

@@ -8,10 +8,12 @@ measured from a reference pose (the pose settled under gravity with suction
 on). The verdict, the dynamic threshold ramp, the repeatability cycles
 (``vacfix.sim.experiments``) and the video frames all call it.
 
-Timing (defaults of :class:`~vacfix.sim.scene.SimParams`): step 0.5 ms,
-settle 0.3 s, ramp 0.6 s to the required press and hold 0.3 s (the verdict),
-then a separate ramp at 40 N/s up to 80 N (the dynamic threshold: the press at
-which the part first exceeds the tolerances, 1 mm / 1 deg by default).
+Timing (defaults of :class:`~vacfix.sim.scene.SimParams`): step 0.5 ms;
+settle at least 0.3 s (until the part is still); the verdict ramps smoothly
+to the required press in 0.6 s and holds it 0.3 s; the dynamic threshold (the
+press at which the part first leaves the tolerances, 1 mm / 1 deg by default)
+comes from a ramp at 40 N/s up to 80 N, refined by a 1.5 s ramp to just above
+what it found.
 """
 
 from __future__ import annotations
@@ -33,8 +35,8 @@ MODELS = ("compliance", "lp", "point")
 
 
 class Segment(NamedTuple):
-    """One piece of a press profile: the press goes linearly from the previous
-    segment's end value (0 at the start) to ``press_n`` over ``duration_s``."""
+    """One piece of a press profile: the press goes from the previous segment's
+    end value (0 at the start) to ``press_n`` over ``duration_s``."""
 
     duration_s: float
     """Length of the segment (s)."""
@@ -42,6 +44,10 @@ class Segment(NamedTuple):
     """Press at the segment's end (N)."""
     torque_sign: float = 1.0
     """Multiplies the load's tool torque during the segment (0 = no torque)."""
+    smooth: bool = False
+    """Smoothstep (3 s^2 - 2 s^3) instead of a straight line: the press rate is 0
+    at both ends, so the balloons' damping carries no load when the press is at
+    its top and no mode rings at the corner."""
 
 
 @dataclass(frozen=True)
@@ -204,14 +210,15 @@ class Simulator:
         return np.bincount(cup[cup >= 0], minlength=self.n_cups)[: self.n_cups]
 
     def _watch_seals(self) -> None:
-        """A cup whose ring has been open for seal_loss_s loses its vacuum (for the rest of the run)."""
+        """Switch a cup's vacuum off for the rest of the run once its ring has been open for ``seal_loss_s``
+        (with ``seal_loss``), or once no ring sphere touches at all (always: the cup is off the part)."""
         p = self.params
-        if not (p.seal_loss and p.adhesion and self.n_cups):
+        if not (p.adhesion and self.n_cups):
             return
-        n_ring = p.ring_spheres
         if self.data.ncon >= self._n_ring_total and not np.any(self._open_steps):
             return  # every ring sphere touches (contacts exist only when touching): nothing to check
-        is_open = self.ring_contacts() < n_ring
+        touching = self.ring_contacts()
+        is_open = touching < p.ring_spheres if p.seal_loss else touching == 0
         self._open_steps = np.where(is_open, self._open_steps + 1, 0)
         lost = self.sealed & (self._open_steps * p.timestep >= p.seal_loss_s - 1e-12)
         if np.any(lost):
@@ -252,7 +259,8 @@ class Simulator:
         ref_com, ref_rot = ref.com, ref.rot.reshape(9)
         for seg, n_steps in zip(segments, steps):
             for k in range(n_steps):
-                f = f_prev + (seg.press_n - f_prev) * (k + 1) / n_steps
+                frac = (k + 1) / n_steps
+                f = f_prev + (seg.press_n - f_prev) * (frac * frac * (3.0 - 2.0 * frac) if seg.smooth else frac)
                 rot = xmat.reshape(3, 3)
                 a = rot @ a_local
                 r = rot @ s_local  # COM -> tool point
@@ -291,8 +299,28 @@ class Simulator:
         segs = [Segment(float(dur), float(f), float(sg)) for (dur, f), sg in zip(profile, signs)]
         return self.press(PressLoad(point, np.asarray(axis, float), float(torque_nmm)), segs, ref)
 
+    def threshold(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque: float) -> float:
+        """The dynamic threshold: the press at which the part first leaves tolerance (N), inf if not up to
+        ``threshold_max_n``.
+
+        A ramp at ``threshold_rate_n_s`` finds it roughly (late by the lag of the
+        softest mode, (2 / omega) x rate: 1.8 N for a 2-cup part rocking on its
+        bending springs at 45 rad/s); a second ramp from 0 to 1.05 times that
+        over ``threshold_refine_s`` finds it within (2 / omega) / threshold_refine_s
+        of itself (3 % there).
+        """
+        p = self.params
+        rough = self.run(screw_mm, axis, torque, [(p.threshold_max_n / p.threshold_rate_n_s, p.threshold_max_n)])
+        first = rough.first_exceed_press(p.tol_mm, p.tol_deg)
+        if not math.isfinite(first) or p.threshold_refine_s <= 0:
+            return first
+        top = min(1.05 * first, p.threshold_max_n)
+        fine = self.run(screw_mm, axis, torque, [(p.threshold_refine_s, top)])
+        refined = fine.first_exceed_press(p.tol_mm, p.tol_deg)
+        return refined if math.isfinite(refined) else first
+
     def verdict(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque: float, press: float) -> dict[str, Any]:
-        """Ramp to the required press and hold: did the part stay put? Then the dynamic threshold.
+        """Ramp smoothly to the required press and hold: did the part stay put? Then the dynamic threshold.
 
         Returns:
             ``holds``, ``max_displacement_mm`` (largest finite), ``max_tilt_deg``,
@@ -301,14 +329,15 @@ class Simulator:
             (the simulation diverged: the part counts as gone).
         """
         p = self.params
-        tr = self.run(screw_mm, axis, torque, [(p.ramp_s, press), (p.hold_s, press)])
+        ref = self.settle()
+        tr = self.press(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float), float(torque)),
+                        [Segment(p.ramp_s, press, smooth=True), Segment(p.hold_s, press)], ref)
         finite = np.isfinite(tr.displacement_mm)
         moved = float(np.max(tr.displacement_mm[finite], initial=0.0))
         tilted = float(tr.tilt_deg.max())
         holds = bool(np.all(finite) and moved < p.tol_mm and tilted < p.tol_deg)
         lost = [int(j) + 1 for j in np.flatnonzero(np.isfinite(tr.seal_lost_s))]
-        ramp = self.run(screw_mm, axis, torque, [(p.threshold_max_n / p.threshold_rate_n_s, p.threshold_max_n)])
-        threshold = ramp.first_exceed_press(p.tol_mm, p.tol_deg)
+        threshold = self.threshold(screw_mm, axis, torque)
         return {"holds": holds, "max_displacement_mm": moved, "max_tilt_deg": tilted, "threshold_n": threshold, "seal_lost": lost,
                 "blew_up": not bool(np.all(finite))}
 
@@ -465,7 +494,7 @@ def render_frames(sim: Simulator, screw_mm: NDArray[np.float64], axis: NDArray[n
             paths.append(path)
 
     try:
-        sim.press(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float)), [Segment(p.ramp_s, press), Segment(p.hold_s, press)],
+        sim.press(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float)), [Segment(p.ramp_s, press, smooth=True), Segment(p.hold_s, press)],
                   ref, on_step=grab)
     finally:
         renderer.close()

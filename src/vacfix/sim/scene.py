@@ -42,28 +42,38 @@ judge names:
   m_eff / ((1 - d) tc^2) per sphere (m_eff the contact's effective mass,
   mostly the pad's armature), hundreds of times a balloon's k_n (series
   compliance under 1 %, measured in ``tests/test_sim_stiffness.py``).
-* **Vacuum**: one ``adhesion`` actuator per pad, gain f_max. MuJoCo adds the
-  adhesion as an applied force pulling the pad's touching geoms onto the part
-  along the contact normals (split evenly over the active contacts); the
-  contact solver answers with normal forces larger by f_max. It acts between
-  pad and part, so the balloon's springs do not feel it (the pre-compression
-  balancing the vacuum at rest), the cup's contact normal force is N + f_max
-  and its friction budget mu (N + f_max) (elliptic cones, condim 3 per ring
-  sphere, so torsion is carried by the ring's friction at radius r); the cup
-  pulls off when N < -f_max (no contact force left). Verified in
-  ``tests/test_sim_known_answers.py`` on a box on three vertical cups: the
-  contact normal forces MuJoCo reports sum per cup to the spring force +
-  f_max (within 2 %), a slow sideways push in the cups' plane slides the part
-  at mu (m g + 3 f_max) with suction (measured 11.07 N for 11.00 N) and at
-  mu m g without it (2.56 N for 2.45 N, the excess is the ramp's overshoot
-  before the part has moved 1 mm), an upward pull lifts it at m g + 3 f_max
-  (22.05 N for 22.00 N).
+* **Vacuum**: one actuator per pad pulls pad and part together with f_max
+  along the cup normal at the cup's centre (a ``general`` actuator on a site
+  pair, ``SimParams.suction = "centre"``). It acts between pad and part, so
+  the balloon's springs do not feel it (the pre-compression balancing the
+  vacuum at rest), and the contact solver answers with ring normal forces
+  larger by f_max: the cup's contact load is N + f_max, its friction budget
+  mu (N + f_max) (elliptic cones, condim 3 per ring sphere, so torsion is
+  carried by the ring's friction at radius r), and it pulls off when
+  N < -f_max. MuJoCo's own ``adhesion`` actuator (``suction="adhesion"``)
+  does the same through the contacts' normals, as its documentation says
+  (the force is injected at the body's active contacts, split evenly, and
+  the solver's normal forces grow by it), and passes the same tests; it is
+  not the default because its resultant sits at the centroid of the
+  touching spheres: when one ring sphere lifts, the pull moves towards the
+  loaded side by r/(m - 1), a positive feedback that tears the whole ring
+  off at the first lift, so any flicker of a sphere near peel releases the
+  part. The centre pull stays where a vacuum over the sealed disk acts.
+  Verified in ``tests/test_sim_known_answers.py`` (both modes) on a box on
+  three vertical cups: the contact normal forces MuJoCo reports sum per cup
+  to the spring force + f_max (within 2 %); a slow sideways push in the cups'
+  plane slides the part at mu (m g + 3 f_max) with suction (11.09 N for
+  11.00 N) and at mu m g without it (2.56 N for 2.45 N, the excess is the
+  ramp's overshoot before the part has moved 1 mm); an upward pull at the
+  COM lifts it at m g + 3 f_max (22.09 N for 22.00 N).
 * **Seal**: a cup whose ring opens (a ring sphere out of contact for
   :attr:`SimParams.seal_loss_s`) loses its vacuum for the rest of the run
-  (``vacfix.sim.run``): the judge's peel limit |M| > (r/2)(N + f_max) is
-  where the first point of a continuous ring lifts (12 spheres lift between
-  1 and 1.035 times that). Measured: MuJoCo's first ring opens within 2 % of
-  the judge's peel press, and the part then fails.
+  (``vacfix.sim.run``), as does a cup no sphere of which touches: the judge's
+  peel limit |M| > (r/2)(N + f_max) is where the first point of a continuous
+  ring lifts (12 spheres lift between 1 and 1.035 times that). Measured:
+  MuJoCo's first ring opens within 2 % of the judge's peel press, and the
+  part then fails. Near peel the last sphere carries nm of penetration, so
+  the solver runs at tolerance 1e-12 (:attr:`SimParams.solver_tolerance`).
 
 Everything comes from the plan (cup file, part, config); :class:`SimParams`
 holds the numerical choices with documented defaults.
@@ -73,7 +83,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -138,6 +148,11 @@ class SimParams:
     creeps by 3 µm/s at 97 % of the slide limit (0.3 % of the 1 mm tolerance
     per second; ``tests/test_sim_known_answers.py`` bounds it), and no-slip
     passes would double the cost of a step."""
+    solver_tolerance: float = 1e-12
+    """MuJoCo's solver tolerance. At the default 1e-8 a ring sphere carrying a
+    few nm of penetration near peel flickers out of contact (measured: open 17 %
+    of steps at 99 % of the peel press); at 1e-12 it does not, and the solver
+    needs fewer iterations (it warm-starts from a converged answer)."""
     impratio: float = 10.0
     """Friction-to-normal impedance ratio (elliptic cones): stiffer friction."""
     settle_s: float = 0.3
@@ -162,9 +177,18 @@ class SimParams:
     threshold_max_n: float = 80.0
     """Largest press of the threshold ramp (N)."""
     threshold_rate_n_s: float = 40.0
-    """Press rate of the threshold ramp (N/s)."""
+    """Press rate of the rough threshold ramp (N/s)."""
+    threshold_refine_s: float = 1.5
+    """Duration of the second, slow threshold ramp from 0 to just above the rough
+    threshold (s; 0: no second ramp)."""
     adhesion: bool = True
-    """Suction on (the adhesion actuators)."""
+    """Suction on (the vacuum actuators)."""
+    suction: Literal["centre", "adhesion"] = "centre"
+    """How the vacuum pulls: ``"centre"`` (default), f_max between pad and part at
+    the cup's centre along its normal (a ``general`` actuator on a site pair);
+    ``"adhesion"``, MuJoCo's adhesion actuator, which spreads f_max over the
+    pad's touching contacts, so its resultant follows them (see the module
+    docstring for why that is not the default)."""
     seal_loss: bool = True
     """A cup whose ring opens loses its vacuum for the rest of the run."""
     seal_loss_s: float = 0.005
@@ -176,13 +200,15 @@ class SimParams:
             "mu": self.mu >= 0, "ring_spheres": self.ring_spheres >= 3, "sphere_ratio": 0 < self.sphere_ratio < 0.5,
             "pad_mass_ratio": self.pad_mass_ratio > 0, "damping_ratio": self.damping_ratio >= 0,
             "contact_impedance": 0 < self.contact_impedance < 1, "timestep": self.timestep > 0,
-            "noslip_iterations": self.noslip_iterations >= 0, "impratio": self.impratio >= 1, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
+            "noslip_iterations": self.noslip_iterations >= 0, "solver_tolerance": self.solver_tolerance > 0,
+            "impratio": self.impratio >= 1, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
             "settle_speed_mm_s": self.settle_speed_mm_s > 0, "settle_window_s": self.settle_window_s >= 0,
             "ramp_s": self.ramp_s > 0, "hold_s": self.hold_s >= 0, "tol_mm": self.tol_mm > 0, "tol_deg": self.tol_deg > 0,
             "threshold_max_n": self.threshold_max_n > 0, "threshold_rate_n_s": self.threshold_rate_n_s > 0,
-            "seal_loss_s": self.seal_loss_s >= 0,
+            "threshold_refine_s": self.threshold_refine_s >= 0,
+            "seal_loss_s": self.seal_loss_s >= 0, "suction": self.suction in ("centre", "adhesion"),
         }
-        bad = [k for k, ok in checks.items() if not (ok and math.isfinite(float(getattr(self, k))))]
+        bad = [k for k, ok in checks.items() if not (ok and (isinstance(getattr(self, k), str) or math.isfinite(float(getattr(self, k)))))]
         if bad:
             raise ConfigError(f"simulation parameters out of range: {', '.join(f'{k}={getattr(self, k)!r}' for k in bad)}")
 
@@ -359,7 +385,7 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
         '<mujoco model="vacfix fixture">',
         '  <compiler angle="radian"/>',
         f'  <option timestep="{dt:.6g}" cone="elliptic" impratio="{p.impratio:.6g}" integrator="implicitfast" '
-        f'noslip_iterations="{p.noslip_iterations}"/>',
+        f'noslip_iterations="{p.noslip_iterations}" tolerance="{p.solver_tolerance:.3g}"/>',
         '  <size memory="40M"/>',
         '  <visual><headlight ambient="0.45 0.45 0.45" diffuse="0.6 0.6 0.6"/><rgba haze="1 1 1 1"/></visual>',
         "  <default>",
@@ -380,6 +406,7 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
         centre = c + rj[:, 2] * patch_thick  # the patch's lower face in the contact plane
         parts.append(f'      <geom name="part_pad{j + 1}" type="box" size="{patch_half:.6g} {patch_half:.6g} {patch_thick}" '
                      f'pos="{_vec(centre)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" rgba="0.9 0.5 0.2 1"/>')
+        parts.append(f'      <site name="cup{j + 1}_vacuum_part" pos="{_vec(c)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" size="0.001"/>')
     if scene.extra_part_geoms:
         parts.append(scene.extra_part_geoms)
     parts.append("    </body>")
@@ -388,6 +415,7 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
         c, rj = scene.contacts[j], frames[j]
         parts.append(f'    <body name="cup{j + 1}" pos="{_vec(c)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" gravcomp="1" childclass="pad">')
         parts.append(f'      <inertial pos="0 0 0" mass="{pad_mass:.9g}" diaginertia="{_vec(pad_inertia)}"/>')
+        parts.append(f'      <site name="cup{j + 1}_vacuum" pos="0 0 0" size="0.001"/>')
         for k, (ax, kind) in enumerate([((1, 0, 0), "slide"), ((0, 1, 0), "slide"), ((0, 0, 1), "slide"),
                                         ((1, 0, 0), "hinge"), ((0, 1, 0), "hinge"), ((0, 0, 1), "hinge")]):
             label = f"{'s' if kind == 'slide' else 'r'}{names[k % 3]}"
@@ -416,7 +444,11 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
         parts.append("  </contact>")
     parts.append("  <actuator>")
     for j in range(n_pads):
-        parts.append(f'    <adhesion name="suction{j + 1}" body="cup{j + 1}" ctrlrange="0 1" gain="{scene.f_max:.9g}"/>')
+        if p.suction == "adhesion":
+            parts.append(f'    <adhesion name="suction{j + 1}" body="cup{j + 1}" ctrlrange="0 1" gain="{scene.f_max:.9g}"/>')
+        else:  # pulls the part's site towards the pad's along -n (the pad's z), the pad towards the part: equal and opposite
+            parts.append(f'    <general name="suction{j + 1}" site="cup{j + 1}_vacuum_part" refsite="cup{j + 1}_vacuum" gear="0 0 -1 0 0 0" '
+                         f'ctrlrange="0 1" gainprm="{scene.f_max:.9g}"/>')
     if scene.extra_actuators:
         parts.append(scene.extra_actuators)
     parts += ["  </actuator>", "</mujoco>", ""]
