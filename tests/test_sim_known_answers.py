@@ -188,3 +188,23 @@ def test_two_cup_tilt_threshold_is_the_linear_springs():
     assert np.linalg.norm(per_newton[:3]) * expected / MM < TOL_MM  # (it tilts before it moves)
     got = sim.threshold(screw, axis, 0.0)
     assert got == pytest.approx(expected, rel=0.10)
+
+
+@pytest.mark.parametrize("k_n, stable", [(2.0, False), (30.0, True)])
+def test_two_cups_hold_a_tall_part_only_if_bending_beats_its_weights_tipping_moment(k_n, stable):
+    """Rocking about the line of two cups is held by their bending springs alone, 2 k_b = k_n r^2, against gravity's
+    tipping moment m g h per radian (h: COM height above the cups): 1.2 kg at 30 mm gives 0.35 N·m/rad, more than
+    0.15 at 2 N/mm (the part tips over under its own weight, which a model linear about the rest pose cannot see)
+    and less than 2.3 at 30 N/mm."""
+    cup = CupModel(name="soft", radius_mm=8.7, f_max_n=5.7, stiffness_normal_n_mm=k_n, stiffness_tangential_n_mm=k_n / 2)
+    e = np.array([0.12, 0.06, 0.06])
+    mass = 1.2
+    inertia = mass / 12 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
+    scene = scene_from_contacts(mass, np.array([0.0, 1.0, 30.0]), inertia, np.array([[-40.0, 0, 0], [40.0, 0, 0]]),
+                                np.tile([0, 0, 1.0], (2, 1)), cup)
+    sim = Simulator(scene, SimParams(mu=MU))
+    assert bool(mass * gravity(sim) * 0.030 < k_n * 1e3 * scene.radius**2) is stable
+    ref = sim.settle()  # the COM is 1 mm off the cup line: the unstable part starts to tip
+    assert sim.settled is stable
+    tilt = np.degrees(np.arccos(np.clip(ref.rot[2, 2], -1, 1)))
+    assert bool(tilt < 1.0) is stable

@@ -63,7 +63,7 @@ def test_simulate_plan_agreement_and_false_holds():
     rows = res["configurations"]["3"]
     assert set(res["configurations"]) == {"3"}
     a, b = rows
-    assert a["id"] == "a" and a["mujoco_holds"] and a["max_displacement_mm"] < 0.5
+    assert a["id"] == "a" and a["mujoco_holds"] and a["max_displacement_mm"] < 0.5 and a["settled"] and not a["blew_up"]
     assert b["id"] == "b" and not b["mujoco_holds"]
     assert 7.0 < b["mujoco_threshold_n"] < 9.0  # the judge's first limit (peel) is at 7.9 N
     assert b["seal_lost"]  # its rings opened

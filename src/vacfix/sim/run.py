@@ -145,6 +145,9 @@ class Simulator:
         """Simulated time since the reset (s)."""
         self.settle_steps = 0
         """Steps the last :meth:`settle` took."""
+        self.settled = False
+        """Whether the part came to rest in the last :meth:`settle` (else it was still
+        moving after ``settle_max_s``: e.g. tipping over under gravity alone)."""
         self.reset()
 
     def reset(self) -> None:
@@ -196,6 +199,7 @@ class Simulator:
                     break
         self.time_s = k * p.timestep
         self.settle_steps = k
+        self.settled = quiet >= n_window
         self.mj.mj_forward(self.model, self.data)
         return self.pose()
 
@@ -326,10 +330,13 @@ class Simulator:
             ``holds``, ``max_displacement_mm`` (largest finite), ``max_tilt_deg``,
             ``threshold_n`` (inf: never within the threshold ramp), ``seal_lost``
             (1-based cups whose seal opened at the required press), ``blew_up``
-            (the simulation diverged: the part counts as gone).
+            (the simulation diverged: the part counts as gone), ``settled`` (the
+            part came to rest under gravity before the press; if not, a
+            threshold near 0 means it was already on its way out).
         """
         p = self.params
         ref = self.settle()
+        settled = self.settled
         tr = self.press(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float), float(torque)),
                         [Segment(p.ramp_s, press, smooth=True), Segment(p.hold_s, press)], ref)
         finite = np.isfinite(tr.displacement_mm)
@@ -339,7 +346,7 @@ class Simulator:
         lost = [int(j) + 1 for j in np.flatnonzero(np.isfinite(tr.seal_lost_s))]
         threshold = self.threshold(screw_mm, axis, torque)
         return {"holds": holds, "max_displacement_mm": moved, "max_tilt_deg": tilted, "threshold_n": threshold, "seal_lost": lost,
-                "blew_up": not bool(np.all(finite))}
+                "blew_up": not bool(np.all(finite)), "settled": settled}
 
 
 Verdicts = dict[str, dict[str, tuple[bool, float | None]]]
@@ -390,7 +397,7 @@ def simulate_plan(data: dict[str, Any], params: SimParams | None = None, screw_i
         ``params``, ``press_n``, ``configurations`` (n -> rows), ``agreement``
         and ``model_holds_mujoco_fails``. A row has ``id``, ``mujoco_holds``,
         ``mujoco_threshold_n`` (None: never up to the ramp's end),
-        ``max_displacement_mm``, ``max_tilt_deg``, ``seal_lost``, ``blew_up``, ``models``
+        ``max_displacement_mm``, ``max_tilt_deg``, ``seal_lost``, ``blew_up``, ``settled``, ``models``
         (name -> holds, threshold_n, agrees) and, flat for older readers,
         ``point_*``, ``compliance_*`` and ``area_holds`` / ``area_capacity_n``
         (the LP). ``agreement`` has ``pairs`` and per model the rows with a
@@ -427,6 +434,7 @@ def simulate_plan(data: dict[str, Any], params: SimParams | None = None, screw_i
                 "max_tilt_deg": round(v["max_tilt_deg"], 4),
                 "seal_lost": v["seal_lost"],
                 "blew_up": v["blew_up"],
+                "settled": v["settled"],
                 "models": {},
             }
             for name in MODELS:
