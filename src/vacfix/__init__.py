@@ -5,8 +5,9 @@ The Python API comes first; the ``vacfix`` command is a thin layer on top.
 Importing the package is cheap: each public name is imported from its module
 on first use (``vacfix.plan``, ``vacfix.load_mesh``, ...), so the command line
 answers ``--help`` and bad options without loading numpy, scipy, trimesh,
-matplotlib or numba. The error classes and :class:`Config` are light and
-imported at once.
+matplotlib or numba. Only the error classes are imported at once (the CLI
+answers a Ctrl-C with one line from the moment ``vacfix.cli`` starts loading,
+so the package's own start-up is kept to those).
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-from vacfix.config import Config
 from vacfix.errors import (
     ConfigError,
     CupModelError,
@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from vacfix.candidates import find_candidates
     from vacfix.candidates.raycast import VerticalRayCaster
     from vacfix.candidates.record import StageRecord
+    from vacfix.config import Config
     from vacfix.inputs.cups import SGB10, CupModel, load_cup
     from vacfix.inputs.mesh import PosedMesh, load_mesh
     from vacfix.inputs.screws import Screw, ScrewFile, load_screws
@@ -41,6 +42,7 @@ if TYPE_CHECKING:
     from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
 
 _LAZY = {
+    "Config": "vacfix.config",
     "find_candidates": "vacfix.candidates",
     "VerticalRayCaster": "vacfix.candidates.raycast",
     "StageRecord": "vacfix.candidates.record",

@@ -147,7 +147,8 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
         check_sizes(part, cfg, inp.cup, con)
         from vacfix.plan import plan as make_plan
 
-        result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, progress=con.progress, **search_kwargs(args))
+        result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, progress=con.progress,
+                           **search_kwargs(args, make_plan, con.warn))
         with out.stage() as tmp:
             write_plan_outputs(tmp, result, args.no_report, con)
     from vacfix.cli.summary import summary

@@ -408,9 +408,18 @@ def plan_config_from_args(args: argparse.Namespace) -> Config:
     )
 
 
-def search_kwargs(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments of :func:`vacfix.plan.plan` for the search (``--search-budget`` only when given)."""
-    return {"search_budget": args.search_budget} if getattr(args, "search_budget", None) is not None else {}
+def search_kwargs(args: argparse.Namespace, plan_function: Callable[..., Any], warn: Callable[[str], None]) -> dict[str, Any]:
+    """Keyword arguments of :func:`vacfix.plan.plan` for the search: ``--search-budget`` only when given,
+    and only while the planner still takes it (it is being replaced by --time-limit)."""
+    import inspect
+
+    budget = getattr(args, "search_budget", None)
+    if budget is None:
+        return {}
+    if "search_budget" not in inspect.signature(plan_function).parameters:
+        warn("--search-budget is no longer used: the search runs to --time-limit (0 = to proof)")
+        return {}
+    return {"search_budget": budget}
 
 
 def density_warning(args: argparse.Namespace) -> str | None:

@@ -24,8 +24,6 @@ import reprlib
 from collections.abc import Iterable
 from typing import Any
 
-import yaml
-
 from vacfix.errors import VacfixError
 
 MAX_DEPTH = 32
@@ -33,18 +31,28 @@ MAX_DEPTH = 32
 MAX_NODES = 200_000
 """Most values (scalars, lists, mappings) after expanding every alias."""
 
-_Base: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # type: ignore[assignment]
+_LOADER: list[Any] = []
 
 
-class _Loader(_Base):  # type: ignore[misc, valid-type]
-    """Safe loading with YAML 1.2 exponent floats (``1e308``, ``5e0``)."""
+def _loader() -> Any:
+    """The safe loader with YAML 1.2 exponent floats (``1e308``, ``5e0``); built on first use, so that
+    importing this module does not import yaml."""
+    if not _LOADER:
+        import yaml
 
+        base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
+        class Loader(base):  # type: ignore[misc, valid-type]
+            pass
+
+        Loader.add_implicit_resolver(
+            "tag:yaml.org,2002:float",
+            re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+            list("-+0123456789."),
+        )
+        _LOADER.append(Loader)
+    return _LOADER[0]
+
 
 _repr = reprlib.Repr()
 _repr.maxstring = 40
@@ -74,11 +82,13 @@ def did_you_mean(word: str, options: Iterable[str]) -> str:
 
 def _scan(text: str, source: str, error: type[VacfixError]) -> None:
     """Refuse deep nesting, recursive aliases and alias bombs before building anything."""
+    import yaml
+
     sizes: dict[str, int] = {}  # anchor -> values in the anchored node, aliases expanded
     stack: list[list[Any]] = [[None, 0]]  # open collections: [anchor, values so far]
     total = 0
     try:
-        for event in yaml.parse(text, Loader=_Loader):
+        for event in yaml.parse(text, Loader=_loader()):
             if isinstance(event, yaml.ScalarEvent):
                 total += 1
                 stack[-1][1] += 1
@@ -122,9 +132,11 @@ def parse_text(text: str, source: str, kind: str, error: type[VacfixError]) -> A
             raise error(f"{source} is not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
         except RecursionError:
             raise error(f"{source}: lists and objects are nested too deep: this is not a vacfix input file") from None
+    import yaml
+
     _scan(text, source, error)
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""

@@ -57,7 +57,6 @@ point of the commit (``staged``, ``exchanged``, ``between-renames``,
 
 from __future__ import annotations
 
-import ctypes
 import errno
 import json
 import os
@@ -262,6 +261,32 @@ def _is_stale_temp(path: Path) -> bool:
         return False
 
 
+def remove_folder(path: Path) -> None:
+    """Delete a folder vacfix owns, its marker last: a kill half-way leaves it recognisable as stale."""
+    try:
+        entries = list(os.scandir(path))
+    except OSError:
+        return
+    for e in entries:
+        if e.name == MARKER:
+            continue
+        try:
+            if e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path, ignore_errors=True)
+            else:
+                os.unlink(e.path)
+        except OSError:
+            pass
+    try:
+        os.unlink(path / MARKER)
+    except OSError:
+        pass
+    try:
+        os.rmdir(path)
+    except OSError:
+        pass
+
+
 def _inner_temps(folder: Path) -> list[Path]:
     try:
         return [p for p in folder.iterdir() if p.name.startswith(TMP_TAG) and _is_stale_temp(p)]
@@ -333,6 +358,8 @@ def protected_reason(target: Path, inputs: Iterable[str | Path] = ()) -> str | N
 def _renameat2() -> Any:
     if not sys.platform.startswith("linux"):
         return None
+    import ctypes
+
     try:
         fn = ctypes.CDLL(None, use_errno=True).renameat2
     except (OSError, AttributeError):
@@ -351,6 +378,8 @@ def exchange(a: Path, b: Path) -> bool:
         return False
     if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
         return True
+    import ctypes
+
     err = ctypes.get_errno()
     if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP, errno.ENOTSUP):
         return False
@@ -578,7 +607,7 @@ class OutputDir:
         if self.path.is_dir() and (self.path / MARKER).is_file():
             stale += _inner_temps(self.path)
         for p in stale:
-            shutil.rmtree(p, ignore_errors=True)
+            remove_folder(p)
 
     # staging and commit -------------------------------------------------------
 
@@ -618,7 +647,7 @@ class OutputDir:
                 raise write_error(exc, tmp, self.path, self.flag) from None
         except BaseException:
             with _signals_blocked():
-                shutil.rmtree(tmp, ignore_errors=True)
+                remove_folder(tmp)
             raise
         finally:
             if own_term is not None:
@@ -632,10 +661,13 @@ class OutputDir:
             self.check()  # a file added to the target during the run still stops the swap
             _crash_point("staged")
             if os.path.lexists(self.path):
+                if not (self.path / MARKER).exists():
+                    # An empty or --force'd folder: marked, so that a kill while it is deleted leaves known remains.
+                    (self.path / MARKER).write_text("replaced by vacfix\n", encoding="utf-8")
                 if exchange(tmp, self.path):
                     _committed.append(self.path)
                     _crash_point("exchanged")
-                    shutil.rmtree(tmp, ignore_errors=True)
+                    remove_folder(tmp)
                     return
                 old = Path(tempfile.mkdtemp(prefix=f".{self.path.name}{OLD_TAG}", dir=self.parent))
                 old.rmdir()
@@ -647,7 +679,7 @@ class OutputDir:
                     os.rename(old, self.path)
                     raise
                 _committed.append(self.path)
-                shutil.rmtree(old, ignore_errors=True)
+                remove_folder(old)
             else:
                 os.rename(tmp, self.path)
                 _committed.append(self.path)
@@ -686,7 +718,7 @@ class OutputDir:
                 if k == 0:
                     _crash_point("update-partial")
             _committed.append(self.path)
-            shutil.rmtree(tmp, ignore_errors=True)
+            remove_folder(tmp)
 
 
 # --- the previous interface --------------------------------------------------------------------
