@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import re
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,36 +16,46 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robustness_matrix import ROWS
+from robustness_matrix import ROWS, run_row
 from vacfix.candidates import find_candidates
 from vacfix.cli.main import main
 from vacfix.errors import VacfixError
 from vacfix.examples import CASING_SCREWS
 from vacfix.inputs.mesh import load_mesh
 from vacfix.inputs.screws import parse_screws
+from vacfix.io.outdir import LOCK_TAG, TMP_TAG
 
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("row", ROWS, ids=[r.name for r in ROWS])
-def test_bad_input_matrix(row, tmp_path, capsys):
-    before = {p.name for p in tmp_path.iterdir()}
-    argv = row.build(tmp_path)
-    created = {p.name for p in tmp_path.iterdir()} - before
-    code = main(argv)
-    err = capsys.readouterr().err
+def _params():
+    for row in ROWS:
+        marks = [pytest.mark.xfail(strict=True, reason=row.xfail)] if row.xfail else []
+        yield pytest.param(row, id=row.name, marks=marks)
+
+
+@pytest.mark.parametrize("row", list(_params()))
+def test_bad_input_matrix(row, tmp_path, monkeypatch):
+    tmp = tmp_path / "row"
+    tmp.mkdir()
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "mine.txt").write_text("x")
+    monkeypatch.setenv("HOME", str(home))  # whatever a row gets wrong, the real home is out of reach
+    argv = row.build(tmp)
+    before = set(os.listdir(tmp))
+    code, err, _ = run_row(row, argv, tmp, monkeypatch)
     assert code in row.code, err
     assert "Traceback" not in err
     assert re.search(row.message, err, re.S), err
+    assert not any(TMP_TAG in p.name or LOCK_TAG in p.name for p in tmp.rglob("*")), sorted(p.name for p in tmp.rglob("*"))
     if code == 2:
         errors = [ln for ln in err.splitlines() if ln.startswith("vacfix: error")]
-        assert len(errors) == 1
-        # Nothing half-written: no new output folder, no temporary litter.
-        after = {p.name for p in tmp_path.iterdir()}
-        assert after - before - created <= set()
-        assert not any(".vacfix-tmp" in p.name for p in tmp_path.rglob("*"))
-    if row.name.startswith("output folder holding"):
-        assert (tmp_path / "out" / "notes.txt").read_text() == "mine"
+        assert len(errors) == 1, err
+        assert set(os.listdir(tmp)) == before, "something was written"  # nothing half-written
+    if row.after is not None:
+        row.after(tmp)
+    assert (home / "mine.txt").read_text() == "x"
 
 
 def test_robustness_doc_lists_every_row():
@@ -56,7 +65,7 @@ def test_robustness_doc_lists_every_row():
 
 
 def test_unexpected_error_exits_3_with_traceback_file(tmp_path, capsys, monkeypatch):
-    plan_module = sys.modules["vacfix.plan"]
+    plan_module = importlib.import_module("vacfix.plan")
 
     def boom(*a, **k):
         raise RuntimeError("simulated bug")
@@ -69,51 +78,6 @@ def test_unexpected_error_exits_3_with_traceback_file(tmp_path, capsys, monkeypa
     assert "simulated bug" in Path(path).read_text()
     with pytest.raises(RuntimeError):
         main(["demo", "--out", str(tmp_path / "o"), "--quiet", "--debug"])
-
-
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_run_keeps_previous_folder_and_no_litter(tmp_path, sig):
-    out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out), "--quiet", "--nmax", "2", "--no-report", "--search-budget", "20000"]) in (0, 1)
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
-    # Interrupt a second run in the middle of writing its report (the slowest part).
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--quiet", "--search-budget", "20000"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )
-    deadline = time.time() + 120
-    while time.time() < deadline and not any(".vacfix-tmp" in p.name for p in tmp_path.iterdir()):
-        time.sleep(0.05)
-    time.sleep(0.5)
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode in (130, 143, -sig), err
-    assert b"Traceback" not in err
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
-
-
-def test_interrupt_during_the_long_search_is_prompt(tmp_path):
-    # The full 3-module search on the example runs for seconds in compiled code; it walks in
-    # batches, so it reports progress and an interrupt takes effect at the next batch.
-    out = tmp_path / "demo"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--model", "point", "--no-report"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
-    assert proc.stderr is not None
-    seen = []
-    for line in proc.stderr:
-        seen.append(line)
-        if "of the pairs walked" in line:
-            break
-    assert any("of the pairs walked" in ln for ln in seen), "".join(seen)
-    proc.send_signal(signal.SIGINT)
-    _, rest = proc.communicate(timeout=120)
-    assert proc.returncode == 130, rest
-    assert "interrupted; nothing was written" in rest and "Traceback" not in rest
-    assert "of the pairs walked" not in rest  # stopped at the next batch, not at the end of the walk
-    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 def _plan_bytes(tmp: Path, env_extra: dict[str, str], name: str, extra: list[str] | None = None) -> str:

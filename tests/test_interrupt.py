@@ -1,0 +1,120 @@
+"""Ctrl-C and SIGTERM at any moment: exit 130 / 143, one line, no traceback, nothing written.
+
+Each child gets SIGINT's default disposition: a process started from a
+background job (``nohup ... &``) inherits SIGINT as ignored, and so would the
+child, which would then (rightly) ignore the test's Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+QUICK = ["--nmax", "2", "--no-report", "--quiet"]
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def spawn(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "vacfix", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=cwd, preexec_fn=_default_sigint)
+
+
+def one_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("warning:")]
+    assert "Traceback" not in err, err
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def test_the_test_children_get_the_default_sigint_disposition():
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a background job
+    try:
+        out = subprocess.run([sys.executable, "-c", "import signal; print(signal.getsignal(signal.SIGINT))"],
+                             capture_output=True, text=True, preexec_fn=_default_sigint).stdout
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert "default_int_handler" in out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_run_keeps_previous_folder_and_no_litter(tmp_path, sig):
+    from vacfix.cli.main import main
+
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), *QUICK]) in (0, 1)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # Interrupt a second run in the middle of writing its report (the slowest part).
+    proc = spawn("demo", "--out", str(out), "--quiet", "--nmax", "2")
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(".vacfix-tmp" in p.name for p in tmp_path.iterdir()):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == (130 if sig == signal.SIGINT else 143), err
+    assert one_line(err) == f"vacfix: {'interrupted' if sig == signal.SIGINT else 'terminated'}; nothing was written"
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+
+
+def test_interrupt_during_the_long_search_is_prompt(tmp_path):
+    # The full 3-module search on the example runs for seconds in compiled code; it walks in
+    # batches, so it reports progress and an interrupt takes effect at the next batch.
+    out = tmp_path / "demo"
+    proc = spawn("demo", "--out", str(out), "--model", "point", "--no-report")
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "of the pairs walked" in line:
+            break
+    assert any("of the pairs walked" in ln for ln in seen), "".join(seen)
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=120)
+    assert proc.returncode == 130, rest
+    assert "interrupted; nothing was written" in rest and "Traceback" not in rest
+    assert "of the pairs walked" not in rest  # stopped at the next batch, not at the end of the walk
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# Ctrl-C while the command starts: the imports of numpy, scipy, trimesh, numba (some of which
+# catch BaseException around optional imports, which used to swallow the interrupt).
+EARLY = [0.15, 0.25, 0.35, 0.5, 0.7, 0.9, 1.1, 1.4, 1.7, 2.0, 2.4, 2.8]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_in_the_first_seconds(tmp_path, sig):
+    for k, delay in enumerate(EARLY):
+        work = tmp_path / f"run{k}"
+        work.mkdir()
+        proc = spawn("demo", "--out", "demo", *QUICK, cwd=work)
+        time.sleep(delay)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+        assert os.listdir(work) == [], (delay, os.listdir(work))
+        if sig == signal.SIGTERM and proc.returncode == -signal.SIGTERM:
+            # Before vacfix's handler is installed, SIGTERM's default action ends the process
+            # (the shell's status 143): silently, and before anything could be written.
+            assert err == "", err
+            continue
+        assert proc.returncode == (130 if sig == signal.SIGINT else 143), (delay, proc.returncode, err)
+        assert one_line(err).startswith(f"vacfix: {'interrupted' if sig == signal.SIGINT else 'terminated'}"), (delay, err)
+
+
+def test_ctrl_c_while_bad_input_is_reported_is_still_130(tmp_path):
+    # A plain bad-input run is over in a fraction of a second; a Ctrl-C in that time is 130 or the run's 2.
+    proc = spawn("plan", str(tmp_path / "none.stl"), "--screws", "x.yaml", "--out", str(tmp_path / "o"))
+    time.sleep(0.15)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode in (2, 130), err
+    one_line(err)
