@@ -151,9 +151,13 @@ def test_point_rays_equal_every_pair_tested(vertices, seed):
     lo, hi = vertices[:, :2].min(axis=0) - 1, vertices[:, :2].max(axis=0) + 1
     xy = np.vstack([rng.uniform(lo, hi, (300, 2)), np.round(vertices[:, :2] * 2) / 2, vertices[:, :2]])
     assert_same_hits(caster.cast_points(xy), exhaustive(caster, xy))
+    reference = exhaustive(caster, xy)
+    # The lowest hit of every ray (faces are taken lowest first and pruned): exactly the minimum.
+    lowest_all = np.full(len(xy), np.inf)
+    np.minimum.at(lowest_all, reference.ray, reference.z)
+    np.testing.assert_array_equal(caster.first_hit_z(xy), lowest_all)
     z_max = rng.uniform(-6, 6, len(xy))
     first = caster.first_hit_z(xy, z_max)
-    reference = exhaustive(caster, xy)
     below = reference.z <= z_max[reference.ray]
     lowest = np.full(len(xy), np.inf)
     np.minimum.at(lowest, reference.ray[below], reference.z[below])

@@ -61,6 +61,10 @@ allocator reuses instead of paging in fresh memory for every batch."""
 _SLICE_CHUNK = 1 << 18
 """Triangle rows (or strips) sliced per batch."""
 
+_BINS_PER_STRIP = 4
+"""Bins along x per strip height in the table of rays (``cast_points``): finer bins
+cost table entries, coarser ones extra pairs at the ends of each slice."""
+
 _MARGIN_REL = 1e-9
 """Widening of each slice, relative to the largest |coordinate| (+1 mm). The
 edge functions round at ~1e-15 of it, so no hit can fall outside."""
@@ -184,6 +188,7 @@ class VerticalRayCaster:
             self._needle[block] = np.abs(area2[block]) < _NEEDLE_SIN * np.sqrt(longest_pair)
         reach = max(np.abs(self._xlo).max(), np.abs(self._xhi).max(), np.abs(self._ylo).max(), np.abs(self._yhi).max()) if n else 0.0
         self._scale = 1.0 + float(reach)
+        self._zscale = float(np.abs(self._z).max()) if n else 0.0
 
     @property
     def lo(self) -> NDArray[np.float64]:
@@ -330,14 +335,15 @@ class VerticalRayCaster:
         return self._finish(parts)
 
     def _point_pairs(
-        self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None
+        self, xy: NDArray[np.float64], z_max: NDArray[np.float64] | None, lowest_first: bool = False
     ) -> Iterator[tuple[NDArray[np.int64], NDArray[np.int64]]]:
         """Batches of candidate pairs (face, ray) for rays at xy, a superset of the hits.
 
         The rays are sorted into horizontal strips of height ``c`` (about one
-        ray spacing) and by x within a strip, under one int64 key; a triangle
-        meets, in each occupied strip it spans, the run of keys inside its
-        slice's x-range.
+        ray spacing), and within a strip into bins along x, with a table of
+        where each bin starts; a triangle meets, in each strip it spans, the
+        rays of the bins its slice's x-range covers: one contiguous run. With ``lowest_first`` the faces come in order of their
+        lowest corner, so a caller after the first hit can skip the rest.
         """
         n = xy.shape[0]
         q_lo, q_hi = xy.min(axis=0), xy.max(axis=0)
@@ -349,32 +355,34 @@ class VerticalRayCaster:
         faces = np.flatnonzero(near)
         if faces.size == 0:
             return
+        if lowest_first:
+            faces = faces[np.argsort(self._zmin[faces], kind="stable")]
         width, height = float(q_hi[0] - q_lo[0]), float(q_hi[1] - q_lo[1])
+        # Strip height ~ the ray spacing; each strip cut into _BINS_PER_STRIP bins per
+        # strip height along x, so the table of bins has O(rays) entries.
         c = max(float(np.sqrt(width * height / n)), max(width, height) / n, 1e-6 * self._scale)
-        x_res = max(width, c) / 2.0**31  # x quantised to 31 bits within a strip
-        strip = np.floor((xy[:, 1] - q_lo[1]) / c).astype(np.int64)
-        key = (strip << 32) + np.floor((xy[:, 0] - q_lo[0]) / x_res).astype(np.int64)
-        order = np.argsort(key, kind="stable")
-        key = key[order]
-        occupied = np.unique(key >> 32)
-        top = float(occupied[-1]) + 1.0
-        r0 = np.floor(np.clip((self._ylo[faces] - m - q_lo[1]) / c, -1.0, top)).astype(np.int64)
-        r1 = np.floor(np.clip((self._yhi[faces] + m - q_lo[1]) / c, -1.0, top)).astype(np.int64)
-        u0 = np.searchsorted(occupied, r0, side="left")
-        n_strips = np.searchsorted(occupied, r1, side="right") - u0
-        last_col = 2.0**32 - 1.0
-        for chunk in _chunks_by_count(n_strips, _SLICE_CHUNK):
-            owner, local = _expand(n_strips[chunk])
+        w = c / _BINS_PER_STRIP
+        n_strips, n_bins = int(height // c) + 1, int(width // w) + 1
+        strip = np.minimum(np.floor((xy[:, 1] - q_lo[1]) / c).astype(np.int64), n_strips - 1)
+        cell = strip * n_bins + np.minimum(np.floor((xy[:, 0] - q_lo[0]) / w).astype(np.int64), n_bins - 1)
+        order = np.argsort(cell, kind="stable")  # rays by strip, then by bin
+        start = np.zeros(n_strips * n_bins + 1, dtype=np.int64)
+        np.cumsum(np.bincount(cell, minlength=n_strips * n_bins), out=start[1:])
+        r0 = np.floor(np.clip((self._ylo[faces] - m - q_lo[1]) / c, 0.0, n_strips - 1)).astype(np.int64)
+        r1 = np.floor(np.clip((self._yhi[faces] + m - q_lo[1]) / c, 0.0, n_strips - 1)).astype(np.int64)
+        spans = r1 - r0 + 1
+        for chunk in _chunks_by_count(spans, _SLICE_CHUNK):
+            owner, local = _expand(spans[chunk])
             f = faces[chunk[owner]]  # (S,) face of each face-strip
-            s = occupied[u0[chunk[owner]] + local]
+            s = r0[chunk[owner]] + local
             xl, xr = self._slice_x(f, q_lo[1] + s * c - m, q_lo[1] + (s + 1) * c + m)
             needle = self._needle[f]
             xl = np.where(needle, self._xlo[f], xl)
             xr = np.where(needle, self._xhi[f], xr)
-            k0 = np.floor(np.clip((xl - m - q_lo[0]) / x_res, 0.0, last_col)).astype(np.int64)
-            k1 = np.floor(np.clip((xr + m - q_lo[0]) / x_res, -1.0, last_col)).astype(np.int64)
-            begin = np.searchsorted(key, (s << 32) + k0, side="left")
-            count = np.maximum(np.searchsorted(key, (s << 32) + k1, side="right") - begin, 0)
+            b0 = np.floor(np.clip((xl - m - q_lo[0]) / w, 0.0, n_bins - 1)).astype(np.int64)
+            b1 = np.floor(np.clip((xr + m - q_lo[0]) / w, -1.0, n_bins - 1)).astype(np.int64)
+            begin = start[s * n_bins + b0]
+            count = np.maximum(start[s * n_bins + b1 + 1] - begin, 0)
             for rows in _chunks_by_count(count, _PAIR_CHUNK):
                 k, offset = _expand(count[rows])
                 pair_face = f[rows[k]]
@@ -412,9 +420,17 @@ class VerticalRayCaster:
         xy, z_max, index = self._finite_rays(xy, z_max)
         if self.n_faces == 0 or xy.shape[0] == 0:
             return out
-        for pair_face, pair_ray in self._point_pairs(xy, z_max):
+        lowest = np.full(xy.shape[0], np.inf)
+        # Faces come lowest first; one whose lowest corner lies above a ray's lowest
+        # hit so far cannot lower it. The slack covers the rounding of a plane's
+        # height (a convex combination of the corners: a few ulp of |z| below them).
+        slack = 1e-9 * (1.0 + self._zscale)
+        for pair_face, pair_ray in self._point_pairs(xy, z_max, lowest_first=True):
+            useful = self._zmin[pair_face] - slack <= lowest[pair_ray]
+            pair_face, pair_ray = pair_face[useful], pair_ray[useful]
             k, z = self._test(pair_face, xy[pair_ray, 0], xy[pair_ray, 1])
-            np.minimum.at(out, index[pair_ray[k]], z)
+            np.minimum.at(lowest, pair_ray[k], z)
+        out[index] = lowest
         return out
 
     @staticmethod
