@@ -109,3 +109,59 @@ def test_installed_command_runs(tmp_path):
     assert proc.returncode == 2
     assert "not found" in proc.stderr and "Traceback" not in proc.stderr
     assert np.isfinite(1.0)
+
+
+QUICK = ["--nmax", "2", "--no-report", "--quiet"]
+
+
+def _manifest(folder):
+    return set(json.loads((folder / ".vacfix-manifest").read_text())["entries"])
+
+
+def test_report_and_export_add_to_the_plan_folder_and_keep_the_rest(tmp_path, capsys):
+    demo = tmp_path / "demo"
+    assert main(["demo", "--out", str(demo), *QUICK]) in (0, 1)
+    (demo / "photos").mkdir()
+    (demo / "photos" / "rig.jpg").write_bytes(b"jpg")
+    assert main(["report", str(demo), "--quiet"]) == 0
+    assert main(["export-mjcf", str(demo), "--quiet"]) == 0
+    assert main(["export-mjcf", str(demo), "--quiet"]) == 0  # its own scene.xml: no --force needed
+    assert (demo / "photos" / "rig.jpg").read_bytes() == b"jpg"
+    assert {"report.html", "fig_ft.png", "cell_sheet.pdf", "scene.xml", "scene.part.stl", "plan.json"} <= _manifest(demo)
+    assert "photos/" not in _manifest(demo)
+    capsys.readouterr()
+    assert main(["demo", "--out", str(demo), *QUICK]) == 2  # the user's photos/ stop the replace
+    assert "'photos/', which vacfix did not write" in capsys.readouterr().err
+    (demo / "photos" / "rig.jpg").unlink()
+    (demo / "photos").rmdir()
+    assert main(["demo", "--out", str(demo), *QUICK]) in (0, 1)  # all vacfix's now: replaced whole
+    assert not (demo / "report.html").exists() and not (demo / "scene.xml").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+
+
+def test_simulate_adds_its_files_to_the_plan_folder(tmp_path):
+    pytest.importorskip("mujoco")
+    demo = tmp_path / "demo"
+    assert main(["demo", "--out", str(demo), *QUICK]) in (0, 1)
+    (demo / "notes.txt").write_text("mine")
+    assert main(["simulate", str(demo), "--screw", "5", "--quiet"]) == 0
+    data = json.loads((demo / "sim.json").read_text())
+    assert all(r[0]["id"] == "5" for r in data["simulation"]["configurations"].values())
+    assert (demo / "notes.txt").read_text() == "mine"
+    assert {"sim.json", "sim.md"} <= _manifest(demo) and "notes.txt" not in _manifest(demo)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+
+
+def test_a_vacfix_folder_without_marker_is_replaced_with_force_only(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["demo", "--out", str(out), *QUICK]) in (0, 1)
+    (out / ".vacfix-output").unlink()
+    (out / ".vacfix-manifest").unlink()
+    assert main(["demo", "--out", str(out), *QUICK]) == 2
+    assert "pass --force" in capsys.readouterr().err
+    assert main(["demo", "--out", str(out), *QUICK, "--force"]) in (0, 1)
+    assert (out / ".vacfix-manifest").exists()
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    assert main(["demo", "--out", str(link), *QUICK]) in (0, 1)  # through a symlink, no litter
+    assert link.is_symlink() and sorted(p.name for p in tmp_path.iterdir()) == ["link", "o"]

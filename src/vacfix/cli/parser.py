@@ -60,33 +60,38 @@ def _g(v: float) -> str:
     return f"{int(v):,}" if float(v).is_integer() and abs(v) < 1e15 else f"{v:g}"
 
 
-def number(flag: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-           integer: bool = False, unit: str = "", fix: str = "") -> Callable[[str], Any]:
-    """An argparse type: a finite number (or whole number) in [lo, hi], open at lo if ``lo_open``."""
-    u = f" {unit}" if unit else ""
-    tail = f": {fix}" if fix else ""
+class number:  # noqa: N801 - used like a type, as argparse's int and float are
+    """An argparse type: a finite number (or whole number) in [lo, hi], open at lo if ``lo_open``.
 
-    def parse(text: str) -> float | int:
-        t = text.strip()
+    The range is kept on the object (``lo``, ``hi``, ``lo_open``, ``integer``), so tests and
+    documentation read the same numbers the parser checks.
+    """
+
+    def __init__(self, flag: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+                 integer: bool = False, unit: str = "", fix: str = "") -> None:
+        self.__name__ = flag
+        self.lo, self.hi, self.lo_open, self.integer = lo, hi, lo_open, integer
+        self.unit = f" {unit}" if unit else ""
+        self.tail = f": {fix}" if fix else ""
+
+    def __call__(self, text: str) -> float | int:
+        t, u, tail = text.strip(), self.unit, self.tail
         try:
             v = float(t)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a {'whole ' if integer else ''}number{u}, got {text!r}{tail}") from None
+            raise argparse.ArgumentTypeError(f"must be a {'whole ' if self.integer else ''}number{u}, got {text!r}{tail}") from None
         if not math.isfinite(v):
             raise argparse.ArgumentTypeError(f"must be a finite number{u}, got {text!r}{tail}")
-        if lo is not None and (v < lo or (lo_open and v == lo)):
-            bound = f"{'above' if lo_open else 'at least'} {_g(lo)}{u}"
+        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
+            bound = f"{'above' if self.lo_open else 'at least'} {_g(self.lo)}{u}"
             raise argparse.ArgumentTypeError(f"must be {bound}, got {t}{tail}")
-        if hi is not None and v > hi:
-            raise argparse.ArgumentTypeError(f"must be at most {_g(hi)}{u}, got {t}{tail}")
-        if integer:
+        if self.hi is not None and v > self.hi:
+            raise argparse.ArgumentTypeError(f"must be at most {_g(self.hi)}{u}, got {t}{tail}")
+        if self.integer:
             if not v.is_integer():
                 raise argparse.ArgumentTypeError(f"must be a whole number, got {t}{tail}")
             return int(v)
         return v
-
-    parse.__name__ = flag
-    return parse
 
 
 def numbers(flag: str, n: int, limit: float = 1e6, what: str = "") -> Callable[[str], list[float]]:
