@@ -144,7 +144,7 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     sweep_check(args, len(inp.screws.screws))
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         part = load_part(args, mesh, inp, default_mass, con)
-        check_sizes(part, cfg, inp.cup, con)
+        check_sizes(part, cfg, inp.cup, con, budget=args.search_budget)
         from vacfix.plan import plan as make_plan
 
         result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, progress=con.progress,
@@ -212,6 +212,17 @@ def plan_mesh(data: dict[str, Any], args: argparse.Namespace) -> Any:
     return load_plan_mesh(data, args.mesh)
 
 
+def plan_inputs(args: argparse.Namespace, plan_file: Path, data: dict[str, Any]) -> list[Path]:
+    """The files a command on a plan reads: no output folder may hold them."""
+    paths = [plan_file]
+    mesh = data.get("inputs", {}).get("mesh") if isinstance(data.get("inputs"), dict) else None
+    source = mesh.get("source") if isinstance(mesh, dict) else None
+    for p in (args.mesh, source):
+        if isinstance(p, str) and p:
+            paths.append(Path(p))
+    return paths
+
+
 def target_of(args: argparse.Namespace, plan_file: Path) -> tuple[Path, bool]:
     """The output folder and whether it is the plan's own (then files are added, nothing replaced)."""
     if not args.out:
@@ -235,7 +246,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     con = Console(args.quiet)
     plan_file, data = read_plan(args)
     out_dir, same = target_of(args, plan_file)
-    with OutputDir(out_dir, force=args.force, inputs=[plan_file], mode="update" if same else "replace") as out:
+    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, data), mode="update" if same else "replace") as out:
         vertices, faces = plan_mesh(data, args)
         sim = _sim_data(plan_file.parent, con)
         from vacfix.report import write_report_files
@@ -272,7 +283,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     require_mujoco()
     out_dir, same = target_of(args, plan_file)
-    with OutputDir(out_dir, force=args.force, inputs=[plan_file], mode="update" if same else "replace") as out:
+    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, data), mode="update" if same else "replace") as out:
         mesh = plan_mesh(data, args)
         text = run_simulation(args, con, data, plan_file, mesh, screw, out, copy_plan=not same)
     con.out(text)
