@@ -92,15 +92,15 @@ def check_sizes(part: Any, cfg: Any, cup: Any, con: Console, available: int | No
     avail = available if available is not None else available_memory()
     need = BASE_BYTES + max(normals, seal)
     if avail is not None and need > MEMORY_SHARE * avail:
-        budget = max(MEMORY_SHARE * avail - BASE_BYTES, 1.0)
+        room = max(MEMORY_SHARE * avail - BASE_BYTES, 1.0)
         if normals >= seal:
-            grid_ok = cfg.grid_mm * (normals / budget) ** 0.5
+            grid_ok = cfg.grid_mm * (normals / room) ** 0.5
             raise UsageError(
                 f"--grid {cfg.grid_mm:g} mm over this part gives about {p0:,.0f} surface points, whose normals "
                 f"(--k {cfg.k_neighbors}) need about {size_text(need)} of memory, more than the {size_text(int(avail))} "
                 f"available: use --grid {grid_ok:.2g} or coarser (or a smaller --k)"
             )
-        rays_ok = max(3, int(cfg.seal_rays * budget / seal))
+        rays_ok = max(3, int(cfg.seal_rays * room / seal))
         raise UsageError(
             f"--seal-rays {cfg.seal_rays} on about {p0 * SUPPORT_SHARE:,.0f} points needs about {size_text(need)} of "
             f"memory, more than the {size_text(int(avail))} available: use --seal-rays {rays_ok} or fewer (or a coarser --grid)"
