@@ -1,0 +1,368 @@
+"""The exact search: the optimum of SPEC's key over every admissible configuration.
+
+One search serves both judges (the compliance model of the default profile
+and the paper's point model). It
+
+1. seeds an incumbent from a coarse lattice of the candidates (an exact
+   search over a subsample, which is itself a set of real configurations)
+   and improves it by moving one module at a time to neighbouring
+   candidates;
+2. runs the best-first branch and bound of :mod:`vacfix.search.kernels` over
+   node tuples of a k-d tree, in short compiled bursts, so that progress is
+   reported, the time limit holds and Ctrl-C is answered within a fraction
+   of a second;
+3. returns the best configuration and a proven upper bound on the worst
+   press of any configuration: equal to it when the search ran to the end
+   (proof complete), above it by the printed gap when the time limit
+   stopped it. Candidates are never thinned.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from vacfix.models.compliance import ComplianceParams, candidate_matrices, scale_loads
+from vacfix.models.frames import cup_frames
+from vacfix.models.loads import LoadCases
+from vacfix.models.point import candidate_columns
+from vacfix.search import kernels
+from vacfix.search.constraints import DISKS, OFFSETS
+from vacfix.search.tree import Tree, build_tree
+
+Progress = Callable[[str], None]
+
+HEAP_START = 1 << 18
+"""Initial heap capacity (node tuples); it doubles when full."""
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """The candidates and the rules a configuration must satisfy."""
+
+    points: NDArray[np.float64]
+    """(C, 3) contact candidates (mm)."""
+    normals: NDArray[np.float64]
+    """(C, 3) the judge's contact normals (into the part)."""
+    cells: NDArray[np.int64]
+    """(C,) cell label of each candidate (used with spacing 'cells')."""
+    com: NDArray[np.float64]
+    """(3,) centre of mass (mm)."""
+    radius: float
+    """Cup radius (mm): the support region's disks."""
+    hull_rule: str = "disks"
+    """'disks' or 'offsets' (the paper's ±r·n points)."""
+    spacing: str = "cells"
+    """'cells' (one module per cell), 'distance' (XY distance >= footprint) or 'none'."""
+    footprint: float = 60.0
+    """Smallest XY distance between modules for spacing 'distance' (mm)."""
+    stroke: float = math.inf
+    """Largest z-spread of the contacts that one table height can serve (mm)."""
+
+
+@dataclass(frozen=True)
+class Judge:
+    """Which model ranks configurations, with its parameters."""
+
+    kind: str
+    """'compliance' (the default profile's judge) or 'point' (the paper's)."""
+    loads: LoadCases
+    """The load cases; a configuration's key uses the worst of them."""
+    compliance: ComplianceParams | None = None
+    """Parameters of the compliance judge."""
+    f_max: float = 5.7
+    """The point judge's suction limit (N)."""
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """The best configuration of n modules, and how sure the search is."""
+
+    n: int
+    config: NDArray[np.int64] | None
+    """(n,) candidate indices, sorted; None when no configuration is admissible."""
+    worst: float
+    """Its worst screw's first-limit press (N); -inf when none."""
+    margin: float
+    """Its COM margin (mm)."""
+    bound: float
+    """Proven upper bound on the worst press of any admissible configuration (N)."""
+    proven: bool
+    """The search ran to the end: config is the exact optimum of the key."""
+    time_s: float
+    """Wall time of the search (s)."""
+    counts: dict[str, int] = field(default_factory=dict)
+    """Node tuples bounded and pruned, leaf tuples, configurations considered and scored."""
+
+    @property
+    def gap(self) -> float:
+        """bound - worst (N): 0 when proven."""
+        if self.config is None:
+            return 0.0 if self.proven else math.inf
+        return 0.0 if self.proven else max(0.0, self.bound - self.worst)
+
+
+def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]) -> tuple[kernels.Problem, NDArray[np.int64]]:
+    """The kernels' static data for the candidates in subset; also the tree order (into subset)."""
+    pts = space.points[subset]
+    nrm = space.normals[subset]
+    cells = space.cells[subset] if space.spacing == "cells" else None
+    tree = build_tree(pts, cells)
+    c = pts.shape[0]
+    loads = judge.loads
+    rep = _medoids(tree, pts)
+    if judge.kind == "compliance":
+        assert judge.compliance is not None
+        kp = judge.compliance
+        prm = kp.vector()
+        k, h = candidate_matrices(pts, nrm, space.com, kp)
+        mat, wmap = k[tree.order], h[tree.order]
+        node_mat, node_wmap = k[rep], h[rep]
+        node_geo = _compliance_groups(tree, pts, nrm, rep, kp)
+        w0, w1 = scale_loads(loads.w0, kp.ell), scale_loads(loads.w1, kp.ell)
+        k_trans = max(kp.k_normal, kp.k_tangential)
+        k_rot = max(kp.k_bending, kp.k_torsion)
+    else:
+        prm = np.zeros(11)
+        prm[0] = judge.f_max
+        cols = candidate_columns(pts, nrm, space.com)
+        mat = np.zeros((c, 1, 1))
+        wmap = cols[tree.order][:, :, None]
+        node_mat = np.zeros((tree.n_nodes, 1, 1))
+        node_wmap = cols[rep][:, :, None]
+        node_geo = np.zeros((tree.n_nodes, 3))
+        v = cols[tree.order]
+        for node in range(tree.n_nodes):
+            node_geo[node, 0] = float(np.linalg.norm(v[tree.lo[node] : tree.hi[node]] - cols[rep[node]], axis=1).max())
+        w0, w1 = -loads.w0, -loads.w1
+        k_trans = k_rot = 0.0
+    angles = 2 * np.pi * np.arange(16) / 16
+    problem = kernels.Problem(
+        n=n,
+        judge=kernels.COMPLIANCE if judge.kind == "compliance" else kernels.POINT,
+        lo=tree.lo, hi=tree.hi, left=tree.left, right=tree.right, cell=tree.cell, box=tree.box, diam=tree.diam,
+        pts=pts[tree.order], cand_cell=(space.cells[subset][tree.order] if cells is not None else np.zeros(c, dtype=np.int64)),
+        orig=subset[tree.order],
+        mat=mat, wmap=wmap, geo0=np.zeros((c, 3)), node_mat=node_mat, node_wmap=node_wmap, node_geo=node_geo,
+        node_nz_min=_node_min(tree, nrm[:, 2]),
+        w0=np.ascontiguousarray(w0), w1=np.ascontiguousarray(w1), w0_raw=np.ascontiguousarray(loads.w0),
+        w1_raw=np.ascontiguousarray(loads.w1),
+        arm=np.asarray(loads.arm, dtype=np.float64),
+        prm=prm, k_trans=float(k_trans), k_rot=float(k_rot),
+        com=np.asarray(space.com, dtype=np.float64), radius=float(space.radius),
+        hull_rule=DISKS if space.hull_rule == "disks" else OFFSETS,
+        spacing={"cells": kernels.CELLS, "distance": kernels.DISTANCE}.get(space.spacing, kernels.NO_SPACING),
+        footprint=float(space.footprint), stroke=float(space.stroke),
+        dirs=np.column_stack([np.cos(angles), np.sin(angles)]),
+        cand_nz=np.ascontiguousarray(nrm[tree.order, 2]),
+        dummy3=np.zeros((1, 1, 1)),
+        dummy4=np.zeros((1, 1, 1, 1)),
+    )
+    return problem, tree.order
+
+
+def _medoids(tree: Tree, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+    """(M,) for each node, the member nearest to the centre of its box (index into pts)."""
+    v = pts[tree.order]
+    rep = np.empty(tree.n_nodes, dtype=np.int64)
+    centre = 0.5 * (tree.box[:, :3] + tree.box[:, 3:])
+    for node in range(tree.n_nodes):
+        d = np.linalg.norm(v[tree.lo[node] : tree.hi[node]] - centre[node], axis=1)
+        rep[node] = tree.order[tree.lo[node] + int(np.argmin(d))]
+    return rep
+
+
+def _compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep: NDArray[np.int64],
+                       kp: ComplianceParams) -> NDArray[np.float64]:
+    """(M, 3) per node: (dr, alpha, dq) of its members against its representative (see judge_cases)."""
+    d_t = np.array([kp.k_tangential, kp.k_tangential, kp.k_normal])
+    d_r = np.array([kp.k_bending, kp.k_bending, kp.k_torsion])
+    rot = cup_frames(nrm)
+    geo = np.zeros((tree.n_nodes, 3))
+    for node in range(tree.n_nodes):
+        members = tree.order[tree.lo[node] : tree.hi[node]]
+        m = rep[node]
+        geo[node, 0] = float(np.linalg.norm(pts[members] - pts[m], axis=1).max())
+        n0 = nrm[m] / np.linalg.norm(nrm[m])
+        ni = nrm[members] / np.linalg.norm(nrm[members], axis=1, keepdims=True)
+        cosang = np.clip(ni @ n0, -1.0, 1.0)
+        ang = np.arccos(cosang)
+        geo[node, 1] = float((2 * np.sin(ang / 2)).max())
+        worst = 0.0
+        for k in np.flatnonzero(ang > 1e-12):
+            q = _rotation_between(n0, ni[k])
+            q_loc = rot[m].T @ q @ rot[m]
+            for diag in (d_t, d_r):
+                dq = q_loc @ np.diag(diag) @ q_loc.T - np.diag(diag)
+                scaled = dq / np.sqrt(np.outer(diag, diag))
+                worst = max(worst, float(np.abs(np.linalg.eigvalsh(scaled)).max()))
+        geo[node, 2] = worst
+    return geo
+
+
+def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest rotation taking unit vector a to unit vector b (Rodrigues)."""
+    v = np.cross(a, b)
+    c = float(np.dot(a, b))
+    s = float(np.linalg.norm(v))
+    if s < 1e-15:
+        return np.eye(3)
+    k = v / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * kx @ kx
+
+
+def _node_min(tree: Tree, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M,) the smallest member value of each node."""
+    v = values[tree.order]
+    return np.array([v[a:b].min() for a, b in zip(tree.lo, tree.hi)])
+
+
+def _lattice(points: NDArray[np.float64], target: int) -> NDArray[np.int64]:
+    """A coarse, deterministic subsample: the first candidate in each square bin, about target of them."""
+    xy = points[:, :2]
+    ext = np.maximum(np.ptp(xy, axis=0), 1e-9)
+    side = max(float(np.sqrt(ext[0] * ext[1] / max(target, 1))), 1e-6)
+    for _ in range(30):
+        b = np.floor((xy - xy.min(axis=0)) / side).astype(np.int64)
+        key = b[:, 0] * (int(b[:, 1].max()) + 1) + b[:, 1]
+        _, first = np.unique(key, return_index=True)
+        if first.size <= 1.3 * target:
+            return np.sort(first).astype(np.int64)
+        side *= 1.15
+    return np.sort(first).astype(np.int64)
+
+
+class Deadline:
+    """When to stop, and a check for interrupts between compiled bursts."""
+
+    def __init__(self, seconds: float) -> None:
+        self.t0 = time.perf_counter()
+        self.end = math.inf if seconds <= 0 else self.t0 + seconds
+
+    def left(self) -> float:
+        return self.end - time.perf_counter()
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+
+def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str) -> tuple[kernels.State, bool]:
+    """Expand until proven or out of time; returns the state and whether the proof is complete."""
+    steps = 2000
+    last_report = time.perf_counter()
+    while True:
+        t = time.perf_counter()
+        status = kernels.expand(problem, state, steps)
+        dt = time.perf_counter() - t
+        if status == kernels.DONE:
+            return state, True
+        if status == kernels.FULL:
+            state = kernels.grow(state, 2 * state.heap_nodes.shape[0])
+        elif dt < 0.05:
+            steps = min(steps * 2, 1 << 22)
+        elif dt > 0.2:
+            steps = max(steps // 2, 100)
+        if deadline.left() <= 0:
+            return state, False
+        if say is not None and time.perf_counter() - last_report > 1.0:
+            last_report = time.perf_counter()
+            say(_progress_line(label, state, deadline))
+
+
+def _progress_line(label: str, state: kernels.State, deadline: Deadline) -> str:
+    best = state.inc_key[0] if state.ist[kernels.FOUND] else -math.inf
+    top = state.heap_key[0, 0] if state.ist[kernels.SIZE] else best
+    bound = max(best, top)
+    return (f"{label}: best {_fmt(best)} N, bound {_fmt(bound)} N"
+            + (f" (gap {_fmt(bound - best)} N)" if math.isfinite(best) and math.isfinite(bound) else "")
+            + f"; {int(state.ist[kernels.BOUNDED]):,} groups bounded, {int(state.ist[kernels.EVALUATED]):,} configurations scored, "
+            f"{deadline.elapsed():.1f} s")
+
+
+def _fmt(x: float) -> str:
+    return "none" if x == -math.inf else ("unbounded" if x == math.inf else f"{x:.2f}")
+
+
+def search(
+    space: SearchSpace,
+    judge: Judge,
+    n: int,
+    time_limit_s: float = 0.0,
+    progress: Progress | None = None,
+    *,
+    seed: bool = True,
+) -> SearchOutcome:
+    """The best n-module configuration by SPEC's key (see :mod:`vacfix.search.key`).
+
+    Args:
+        space: the candidates and the admissibility rules.
+        judge: the model and its load cases.
+        n: number of modules (1-4).
+        time_limit_s: stop after this long with the best found and a proven
+            bound (0: run to proof).
+        progress: called with a line about every second.
+        seed: start from a coarse-lattice search and local moves (off: the
+            plain branch and bound, for tests).
+    """
+    deadline = Deadline(time_limit_s)
+    c = space.points.shape[0]
+    label = f"{n}-module search"
+    if c < n:
+        return SearchOutcome(n, None, -math.inf, -math.inf, -math.inf, True, deadline.elapsed(), {})
+    everything = np.arange(c, dtype=np.int64)
+    problem, order = _problem(space, judge, n, everything)
+    state = kernels.make_state(judge.loads.n_cases, HEAP_START)
+    if seed and c > 60:
+        _seed(space, judge, n, problem, state, order, deadline)
+    kernels.start(problem, state)
+    state, proven = _run(problem, state, deadline, progress, label)
+    found = bool(state.ist[kernels.FOUND])
+    counts = {
+        "bounded": int(state.ist[kernels.BOUNDED]),
+        "pruned": int(state.ist[kernels.PRUNED]),
+        "leaf_groups": int(state.ist[kernels.LEAVES]),
+        "considered": int(state.ist[kernels.CONFIGS]),
+        "scored": int(state.ist[kernels.EVALUATED]),
+    }
+    if not found:
+        return SearchOutcome(n, None, -math.inf, -math.inf, -math.inf if proven else math.inf, proven, deadline.elapsed(), counts)
+    config = np.sort(state.inc_ids[:n].copy())
+    worst, margin = float(state.inc_key[0]), float(state.inc_key[1])
+    bound = worst
+    if not proven and state.ist[kernels.SIZE] > 0:
+        bound = max(worst, float(state.heap_key[0, 0]))
+    return SearchOutcome(n, config, worst, margin, bound, proven, deadline.elapsed(), counts)
+
+
+def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, state: kernels.State, order: NDArray[np.int64],
+          deadline: Deadline) -> None:
+    """A first incumbent: the exact optimum over a coarse lattice, then local moves."""
+    c = space.points.shape[0]
+    sub = _lattice(space.points, 120 if n <= 3 else 40)
+    if sub.size >= n and sub.size < c:
+        sub_problem, _ = _problem(space, judge, n, sub)
+        sub_state = kernels.make_state(judge.loads.n_cases, 1 << 16)
+        kernels.start(sub_problem, sub_state)
+        sub_state, _ = _run(sub_problem, sub_state, Deadline(max(0.05, min(1.0, 0.2 * deadline.left()))), None, "seed")
+        if sub_state.ist[kernels.FOUND]:
+            pos_of = np.empty(c, dtype=np.int64)
+            pos_of[order] = np.arange(c)
+            kernels.consider(problem, state, pos_of[sub_state.inc_ids[:n]])
+    if not state.ist[kernels.FOUND]:
+        return
+    # Neighbours within a few lattice steps, as tree positions.
+    pts = problem.pts
+    tree = cKDTree(pts[:, :2])
+    side = float(np.sqrt(np.prod(np.maximum(np.ptp(pts[:, :2], axis=0), 1e-9)) / max(sub.size, 1)))
+    lists = tree.query_ball_point(pts[:, :2], r=1.5 * side)
+    ptr = np.zeros(c + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(x) for x in lists])
+    nbr = np.fromiter((j for x in lists for j in sorted(x)), dtype=np.int64, count=int(ptr[-1]))
+    kernels.refine(problem, state, ptr, nbr, 20)
