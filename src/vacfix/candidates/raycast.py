@@ -54,11 +54,12 @@ from numpy.typing import NDArray
 MERGE_TOL = 1e-7
 """Hits of one ray closer than this in z (mm) are one hit (a shared edge or vertex)."""
 
-_PAIR_CHUNK = 1 << 20
-"""Point-triangle pairs tested per batch: temporaries of a few MB, which the
-allocator reuses instead of paging in fresh memory for every batch."""
+_PAIR_CHUNK = 1 << 16
+"""Point-triangle pairs tested per batch: temporaries that stay in cache and that
+the allocator reuses, and batches small enough for ``first_hit_z`` to skip the
+faces above each ray's lowest hit found so far."""
 
-_SLICE_CHUNK = 1 << 18
+_SLICE_CHUNK = 1 << 16
 """Triangle rows (or strips) sliced per batch."""
 
 _BINS_PER_STRIP = 4
