@@ -197,11 +197,11 @@ def plan_file_of(arg: str) -> Path:
 
 def read_plan(args: argparse.Namespace) -> tuple[Path, dict[str, Any]]:
     """The plan file and its checked contents (PlanFileError names the damage)."""
-    from vacfix.io.plan_file import load_plan
-
     plan_file = plan_file_of(args.plan)
     if getattr(args, "mesh", None):
         check_regular(args.mesh, "mesh file", "--mesh", PlanFileError)
+    from vacfix.io.plan_file import load_plan  # imports the planner: after the cheap checks
+
     return plan_file, load_plan(plan_file)
 
 
