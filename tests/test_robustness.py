@@ -61,7 +61,8 @@ def test_bad_input_matrix(row, tmp_path, monkeypatch):
 def test_robustness_doc_lists_every_row():
     doc = (REPO / "docs" / "robustness.md").read_text()
     for row in ROWS:
-        assert f"| {row.name} |" in doc, f"docs/robustness.md is missing '{row.name}': run python scripts/robustness_doc.py"
+        assert f"| {row.name} " in doc, f"docs/robustness.md is missing '{row.name}': run python scripts/robustness_doc.py"
+    assert len(ROWS) >= 80
 
 
 def test_unexpected_error_exits_3_with_traceback_file(tmp_path, capsys, monkeypatch):
