@@ -490,7 +490,7 @@ def _clean(
             f"{source}: {bad} vertices have NaN or infinite coordinates: repair or re-export the mesh"
         )
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise MeshError(f"{source}: faces refer to vertices that do not exist: the file is corrupt")
+        raise MeshError(f"{source}: faces refer to vertices that do not exist (a corrupt file): export the part again from CAD")
     area = _face_areas(vertices, faces)
     referenced = np.zeros(len(vertices), dtype=bool)
     referenced[faces] = True
@@ -499,7 +499,7 @@ def _clean(
     good = area > (1e-12 * scale * scale)
     n_bad = int(np.count_nonzero(~good))
     if not np.any(good):
-        raise MeshError(f"{source}: all {len(faces)} faces are degenerate (zero area): the file is corrupt")
+        raise MeshError(f"{source}: all {len(faces)} faces are degenerate (zero area, a corrupt file): export the part again from CAD")
     if n_bad:
         log.info("%s: dropped %d degenerate faces", source, n_bad)
     order, start = _merge_groups(vertices, used)
