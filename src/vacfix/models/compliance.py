@@ -172,7 +172,7 @@ def _cup_exit(
     code = 1
     s = rho / ell
     t = cone_exit(w0[3], w0[4], w1[3], w1[4], s * n0 + e0[2], s * n1 + e1[2])
-    if t < best:
+    if t < best - 1e-9 * (1.0 + abs(t)):  # a peel that coincides with the pull-off is the pull-off
         best, code = t, 2
     q = ell / r
     for sign in (1.0, -1.0):

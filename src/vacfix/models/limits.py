@@ -63,7 +63,27 @@ def cone_exit(ax: float, ay: float, bx: float, by: float, c: float, d: float) ->
     q = -(beta + sq) if beta >= 0.0 else -(beta - sq)
     r1 = q / alpha
     r2 = gamma / q if q != 0.0 else r1
+    lin = t
     for r in (r1, r2):
         if 0.0 < r < t and c + r * d >= -1e-12 * (abs(c) + 1.0):
             t = r
+    if t < lin:
+        t = _polish(ax, ay, bx, by, c, d, t, lin)
+    return t
+
+
+@jit
+def _polish(ax: float, ay: float, bx: float, by: float, c: float, d: float, t: float, hi: float) -> float:
+    """Newton steps on |A + f B| - (c + f d) itself: the squared form loses half the digits near a double root."""
+    for _ in range(3):
+        px, py = ax + t * bx, ay + t * by
+        m = math.sqrt(px * px + py * py)
+        g = m - (c + t * d)
+        slope = ((px * bx + py * by) / m if m > 0.0 else math.sqrt(bx * bx + by * by)) - d
+        if not slope > 0.0 or g == 0.0:
+            break
+        nxt = t - g / slope
+        if not 0.0 <= nxt <= hi:
+            break
+        t = nxt
     return t

@@ -253,13 +253,16 @@ class Deadline:
         return time.perf_counter() - self.t0
 
 
-def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str) -> tuple[kernels.State, bool]:
+def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str,
+         max_expansions: int | None = None) -> tuple[kernels.State, bool]:
     """Expand until proven or out of time; returns the state and whether the proof is complete."""
-    steps = 2000
+    steps = 2000 if max_expansions is None else max(1, min(2000, max_expansions))
+    done = 0
     last_report = time.perf_counter()
     while True:
         t = time.perf_counter()
         status = kernels.expand(problem, state, steps)
+        done += steps
         dt = time.perf_counter() - t
         if status == kernels.DONE:
             return state, True
@@ -269,7 +272,7 @@ def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say
             steps = min(steps * 2, 1 << 22)
         elif dt > 0.2:
             steps = max(steps // 2, 100)
-        if deadline.left() <= 0:
+        if deadline.left() <= 0 or (max_expansions is not None and done >= max_expansions):
             return state, False
         if say is not None and time.perf_counter() - last_report > 1.0:
             last_report = time.perf_counter()
@@ -298,6 +301,7 @@ def search(
     progress: Progress | None = None,
     *,
     seed: bool = True,
+    max_expansions: int | None = None,
 ) -> SearchOutcome:
     """The best n-module configuration by SPEC's key (see :mod:`vacfix.search.key`).
 
@@ -310,6 +314,8 @@ def search(
         progress: called with a line about every second.
         seed: start from a coarse-lattice search and local moves (off: the
             plain branch and bound, for tests).
+        max_expansions: stop after about this many node tuples expanded (for
+            tests of the early-stop bound; None: no such limit).
     """
     deadline = Deadline(time_limit_s)
     c = space.points.shape[0]
@@ -322,7 +328,7 @@ def search(
     if seed and c > 60:
         _seed(space, judge, n, problem, state, order, deadline)
     kernels.start(problem, state)
-    state, proven = _run(problem, state, deadline, progress, label)
+    state, proven = _run(problem, state, deadline, progress, label, max_expansions)
     found = bool(state.ist[kernels.FOUND])
     counts = {
         "bounded": int(state.ist[kernels.BOUNDED]),

@@ -1,0 +1,76 @@
+"""Synthetic planning scenes for the model and search tests (one generator, seeded)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vacfix.models.compliance import ComplianceParams
+from vacfix.models.loads import LoadCases
+from vacfix.search import reference as ref
+from vacfix.search.constraints import cell_of
+from vacfix.search.exact import Judge, SearchSpace
+
+CUP = ComplianceParams(radius=8.7, f_max=5.7, mu=0.5, k_normal=30.0, k_tangential=15.0)
+"""The SGB-10 cup with the default compliance."""
+
+
+@dataclass(frozen=True)
+class SceneCase:
+    """A random scene and everything the search and the oracle need."""
+
+    scene: ref.Scene
+    loads: LoadCases
+    cells: np.ndarray
+    stroke: float
+
+
+def random_scene(seed: int, n_candidates: int = 14, n_screws: int = 3, tilt: float = 0.15, z_spread: float = 8.0,
+                 stroke: float = 50.0, mass_kg: float = 0.5) -> SceneCase:
+    """Candidates on a 160 x 160 mm patch with tilted normals, screws above, a COM near the middle."""
+    rng = np.random.default_rng(seed)
+    pts = np.column_stack([rng.uniform(-80, 80, (n_candidates, 2)), rng.uniform(0, z_spread, n_candidates)])
+    nrm = rng.normal(size=(n_candidates, 3)) * tilt + [0, 0, 1]
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    com = np.array([*rng.uniform(-20, 20, 2), 30.0])
+    scr = np.column_stack([rng.uniform(-60, 60, (n_screws, 2)), np.full(n_screws, 60.0)])
+    ax = rng.normal(size=(n_screws, 3)) * 0.2 + [0, 0, -1]
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    tq = rng.uniform(-100, 100, n_screws)
+    scene = ref.Scene(pts, nrm, com, mass_kg, scr, ax, tq)
+    lc = ref.loads(scene)
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(n_screws), n_screws,
+                      np.linalg.norm(scr - com, axis=1))
+    c = cell_of(pts[:, :2], pts[:, :2].min(axis=0), 60 / np.sqrt(2))
+    return SceneCase(scene, loads, c[:, 0] * 1000 + c[:, 1], stroke)
+
+
+def space_of(case: SceneCase, spacing: str = "cells", hull: str = "disks") -> SearchSpace:
+    s = case.scene
+    return SearchSpace(s.points, s.normals, case.cells, s.com, CUP.radius, hull, spacing, 60.0, case.stroke)
+
+
+def judge_of(case: SceneCase, kind: str) -> Judge:
+    return Judge(kind, case.loads, CUP, CUP.f_max)
+
+
+def oracle(case: SceneCase, kind: str, n: int, spacing: str = "cells") -> tuple[tuple[int, ...] | None, float, float]:
+    """The brute-force optimum on the reference code path."""
+    s = case.scene
+
+    def score(combo):
+        if kind == "compliance":
+            return min(ref.compliance_thresholds(s, combo, CUP.radius, CUP.f_max, CUP.mu, CUP.k_normal, CUP.k_tangential, 1.0, 1.0))
+        return min(ref.point_thresholds(s, combo, CUP.f_max))
+
+    def admissible(combo):
+        idx = list(combo)
+        if np.ptp(s.points[idx, 2]) > case.stroke:
+            return False
+        if spacing == "cells":
+            return len({int(case.cells[i]) for i in idx}) == len(idx)
+        xy = s.points[idx, :2]
+        return all(np.hypot(*(xy[a] - xy[b])) >= 60.0 - 1e-9 for a in range(len(idx)) for b in range(a + 1, len(idx)))
+
+    return ref.brute_force(s, n, score, CUP.radius, admissible)

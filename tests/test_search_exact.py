@@ -1,0 +1,51 @@
+"""The exact search against brute force on a separate code path, and its bound when stopped early."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from factories import oracle, random_scene, space_of, judge_of
+from vacfix.search.exact import search
+
+CASES = ([("compliance", 3, s) for s in range(40)] + [("compliance", 2, s) for s in range(20)] + [("compliance", 4, s) for s in range(8)]
+         + [("point", 3, s) for s in range(25)] + [("point", 2, s) for s in range(10)] + [("point", 4, s) for s in range(5)])
+
+
+@pytest.mark.parametrize(("kind", "n", "seed"), CASES)
+def test_search_equals_brute_force(kind: str, n: int, seed: int) -> None:
+    size = {2: 14, 3: 10, 4: 9}[n]
+    case = random_scene(1000 * n + seed, n_candidates=size, n_screws=3, z_spread=8.0 if seed % 4 else 70.0)
+    best, thr, margin = oracle(case, kind, n)
+    res = search(space_of(case), judge_of(case, kind), n, seed=seed % 2 == 0)
+    assert res.proven
+    if best is None:
+        assert res.config is None
+        return
+    assert res.config is not None
+    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
+    assert res.margin == pytest.approx(margin, abs=1e-5)
+    assert tuple(res.config) == best
+
+
+@pytest.mark.parametrize(("kind", "n", "seed"), [("compliance", 3, s) for s in range(8)] + [("point", 3, s) for s in range(4)])
+@pytest.mark.parametrize("budget", [1, 3, 10, 30])
+def test_bound_when_stopped_early_is_never_below_the_optimum(kind: str, n: int, seed: int, budget: int) -> None:
+    case = random_scene(7000 + seed, n_candidates=12, n_screws=3)
+    best, thr, _ = oracle(case, kind, n)
+    res = search(space_of(case), judge_of(case, kind), n, seed=False, max_expansions=budget)
+    if best is None:
+        return
+    assert res.bound >= thr - 1e-6
+    if res.config is not None:
+        assert res.worst <= thr + 1e-6
+        assert res.gap >= thr - res.worst - 1e-6  # the printed gap is never below the true gap
+
+
+def test_distance_spacing_equals_brute_force() -> None:
+    for seed in range(6):
+        case = random_scene(90 + seed, n_candidates=11, n_screws=2)
+        best, thr, _ = oracle(case, "compliance", 3, spacing="distance")
+        res = search(space_of(case, spacing="distance"), judge_of(case, "compliance"), 3)
+        assert (res.config is None and best is None) or tuple(res.config) == best
