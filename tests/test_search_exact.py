@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from factories import oracle, random_scene, space_of, judge_of
+from factories import judge_of, oracle, random_scene, space_of
 from vacfix.search.exact import search
 
 CASES = ([("compliance", 3, s) for s in range(40)] + [("compliance", 2, s) for s in range(20)] + [("compliance", 4, s) for s in range(8)]
