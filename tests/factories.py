@@ -46,16 +46,16 @@ def random_scene(seed: int, n_candidates: int = 14, n_screws: int = 3, tilt: flo
     return SceneCase(scene, loads, c[:, 0] * 1000 + c[:, 1], stroke)
 
 
-def space_of(case: SceneCase, spacing: str = "cells", hull: str = "disks") -> SearchSpace:
+def space_of(case: SceneCase, spacing: str = "cells", hull: str = "disks", base_side: float = 0.0) -> SearchSpace:
     s = case.scene
-    return SearchSpace(s.points, s.normals, case.cells, s.com, CUP.radius, hull, spacing, 60.0, case.stroke)
+    return SearchSpace(s.points, s.normals, case.cells, s.com, CUP.radius, hull, spacing, 60.0, case.stroke, base_side)
 
 
 def judge_of(case: SceneCase, kind: str) -> Judge:
     return Judge(kind, case.loads, CUP, CUP.f_max)
 
 
-def oracle(case: SceneCase, kind: str, n: int, spacing: str = "cells") -> tuple[tuple[int, ...] | None, float, float]:
+def oracle(case: SceneCase, kind: str, n: int, spacing: str = "cells", base_side: float = 0.0) -> tuple[tuple[int, ...] | None, float, float]:
     """The brute-force optimum on the reference code path."""
     s = case.scene
 
@@ -68,9 +68,15 @@ def oracle(case: SceneCase, kind: str, n: int, spacing: str = "cells") -> tuple[
         idx = list(combo)
         if np.ptp(s.points[idx, 2]) > case.stroke:
             return False
+        xy = s.points[idx, :2]
+        for a in range(len(idx)):
+            for b in range(a + 1, len(idx)):
+                if np.all(np.abs(xy[a] - xy[b]) < base_side):
+                    return False  # overlapping magnetic bases
         if spacing == "cells":
             return len({int(case.cells[i]) for i in idx}) == len(idx)
-        xy = s.points[idx, :2]
+        if spacing == "none":
+            return True
         return all(np.hypot(*(xy[a] - xy[b])) >= 60.0 - 1e-9 for a in range(len(idx)) for b in range(a + 1, len(idx)))
 
     return ref.brute_force(s, n, score, CUP.radius, admissible)

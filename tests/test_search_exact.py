@@ -49,3 +49,12 @@ def test_distance_spacing_equals_brute_force() -> None:
         best, thr, _ = oracle(case, "compliance", 3, spacing="distance")
         res = search(space_of(case, spacing="distance"), judge_of(case, "compliance"), 3)
         assert (res.config is None and best is None) or tuple(res.config) == best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_base_overlap_rule_equals_brute_force(seed: int) -> None:
+    """Square bases that may not overlap, with no cell rule: the kernel's pairwise and node-box tests."""
+    case = random_scene(300 + seed, n_candidates=12, n_screws=2)
+    best, thr, _ = oracle(case, "compliance", 3, spacing="none", base_side=45.0)
+    res = search(space_of(case, spacing="none", base_side=45.0), judge_of(case, "compliance"), 3)
+    assert (res.config is None and best is None) or tuple(res.config) == best

@@ -64,6 +64,8 @@ class SearchSpace:
     """Smallest XY distance between modules for spacing 'distance' (mm)."""
     stroke: float = math.inf
     """Largest z-spread of the contacts that one table height can serve (mm)."""
+    base_side: float = 0.0
+    """Side of the square magnetic bases centred under the cups (mm): no two may overlap (0: not checked)."""
 
 
 @dataclass(frozen=True)
@@ -158,7 +160,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         com=np.asarray(space.com, dtype=np.float64), radius=float(space.radius),
         hull_rule=DISKS if space.hull_rule == "disks" else OFFSETS,
         spacing={"cells": kernels.CELLS, "distance": kernels.DISTANCE}.get(space.spacing, kernels.NO_SPACING),
-        footprint=float(space.footprint), stroke=float(space.stroke),
+        footprint=float(space.footprint), stroke=float(space.stroke), base_side=float(space.base_side),
         dirs=np.column_stack([np.cos(angles), np.sin(angles)]),
         cand_nz=np.ascontiguousarray(nrm[tree.order, 2]),
         dummy3=np.zeros((1, 1, 1)),

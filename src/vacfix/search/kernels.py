@@ -103,6 +103,9 @@ class Problem(NamedTuple):
     footprint: float
     stroke: float
     """Largest z-spread of the contacts (mm); inf when not constrained."""
+    base_side: float
+    """Side of the square magnetic bases centred under the cups (mm); two bases may not
+    overlap. 0: not checked."""
     dirs: NDArray[np.float64]
     """(D, 2) unit directions of the margin bound."""
     cand_nz: NDArray[np.float64]
@@ -228,7 +231,7 @@ def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> fl
                     boxes[a, i] = p.pts[pos[a], i]
                     boxes[a, i + 3] = p.pts[pos[a], i]
                 s.vec[32 + a] = p.cand_nz[pos[a]]
-            t = _tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True)
+            t = _tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True, bar)
             if t < bar:
                 return t
         return judge_cases(kinv, p.wmap, pos, p.geo0, p.w0, p.w1, s.order, p.prm, bar, s.out, False, p.dummy3, p.dummy4, s.vec)
@@ -252,6 +255,10 @@ def _admissible(p: Problem, pos: NDArray[np.int64]) -> bool:
                 dy = p.pts[pos[a], 1] - p.pts[pos[b], 1]
                 if dx * dx + dy * dy < p.footprint * p.footprint - 1e-9:
                     return False
+            if p.base_side > 0.0:
+                if (abs(p.pts[pos[a], 0] - p.pts[pos[b], 0]) < p.base_side - 1e-9
+                        and abs(p.pts[pos[a], 1] - p.pts[pos[b], 1]) < p.base_side - 1e-9):
+                    return False  # the two magnetic bases overlap
     return zhi - zlo <= p.stroke
 
 
@@ -338,6 +345,12 @@ def _tuple_feasible(p: Problem, nodes: NDArray[np.int64]) -> bool:
                 dy = max(p.box[na, 4] - p.box[nb, 1], p.box[nb, 4] - p.box[na, 1])
                 if dx * dx + dy * dy < p.footprint * p.footprint - 1e-9:
                     return False
+            if p.base_side > 0.0:
+                # every pair of members has overlapping bases when even the farthest ones do
+                fx = max(p.box[na, 3] - p.box[nb, 0], p.box[nb, 3] - p.box[na, 0])
+                fy = max(p.box[na, 4] - p.box[nb, 1], p.box[nb, 4] - p.box[na, 1])
+                if fx < p.base_side - 1e-9 and fy < p.base_side - 1e-9:
+                    return False
     return zmax_lo - zmin_hi <= p.stroke
 
 
@@ -402,7 +415,7 @@ def _energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
 
 
 @jit
-def _tipping_bound(p: Problem, s: State, nodes: NDArray[np.int64]) -> float:
+def _tipping_bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
     """The tipping bound of a node tuple (see _tipping)."""
     n = p.n
     boxes = s.xy[:n]
@@ -411,11 +424,12 @@ def _tipping_bound(p: Problem, s: State, nodes: NDArray[np.int64]) -> float:
         for i in range(6):
             boxes[a, i] = p.box[nodes[a], i]
         nz[a] = p.node_nz_min[nodes[a]]
-    return _tipping(p, boxes, nz, s.caps, False)
+    return _tipping(p, boxes, nz, s.caps, False, bar)
 
 
 @jit
-def _tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], caps: NDArray[np.float64], compliant: bool) -> float:
+def _tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], caps: NDArray[np.float64], compliant: bool,
+             bar: float) -> float:
     """The press at which the part must tip off an edge of the support, for any force distribution.
 
     A virtual-work certificate (a feasible point of the LP's dual): take the
@@ -500,6 +514,8 @@ def _tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], ca
                         return 0.0
                     if work1 > 0.0:
                         best = min(best, num / work1)
+                        if best < bar:
+                            return best
     return best
 
 
@@ -509,7 +525,7 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
     n = p.n
     sel = nodes[:n]
     if p.judge == COMPLIANCE:
-        ub = _tipping_bound(p, s, nodes)
+        ub = _tipping_bound(p, s, nodes, bar)
         if ub < bar:
             return ub
         kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
@@ -522,7 +538,7 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
         if inverse_spd(ksum, kinv, work) > 0.0:
             if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps):
                 boxes = s.xy[:n]
-                ub = min(ub, _tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True))
+                ub = min(ub, _tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True, bar))
                 if ub < bar:
                     return ub
             ub = min(ub, judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar, s.out, False,
