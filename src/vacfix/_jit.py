@@ -31,3 +31,4 @@ def jit(func: F) -> F:
         return func
     compiled: F = _njit(cache=True, nogil=True)(func)
     return compiled
+

@@ -201,6 +201,61 @@ def candidate_columns(points: NDArray[np.float64], normals: NDArray[np.float64],
 
 
 @jit
+def _pseudo_inverse(gram: NDArray[np.float64], cols: NDArray[np.float64], sel: NDArray[np.int64], out: NDArray[np.float64]) -> None:
+    """out (n, 6) = the minimum-norm least-squares inverse of A = [cols[sel[j]]] for a rank-deficient A.
+
+    From the eigen-decomposition of the Gram matrix A^T A (cyclic Jacobi, n <= 4):
+    A+ = V diag(1 / lambda) V^T A^T over the eigenvalues above 1e-12 of the largest
+    (singular values above 1e-6 of the largest; numerically zero ones dropped).
+    """
+    n = gram.shape[0]
+    a = gram.copy()
+    v = np.eye(n)
+    for _ in range(60):
+        off = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                off += a[i, j] * a[i, j]
+        if off < 1e-300:
+            break
+        for p_ in range(n):
+            for q in range(p_ + 1, n):
+                if abs(a[p_, q]) < 1e-300:
+                    continue
+                theta = (a[q, q] - a[p_, p_]) / (2.0 * a[p_, q])
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s_ = t * c
+                for k in range(n):
+                    akp, akq = a[k, p_], a[k, q]
+                    a[k, p_] = c * akp - s_ * akq
+                    a[k, q] = s_ * akp + c * akq
+                for k in range(n):
+                    apk, aqk = a[p_, k], a[q, k]
+                    a[p_, k] = c * apk - s_ * aqk
+                    a[q, k] = s_ * apk + c * aqk
+                for k in range(n):
+                    vkp, vkq = v[k, p_], v[k, q]
+                    v[k, p_] = c * vkp - s_ * vkq
+                    v[k, q] = s_ * vkp + c * vkq
+    top = 0.0
+    for i in range(n):
+        top = max(top, a[i, i])
+    for r in range(n):
+        for c6 in range(6):
+            acc = 0.0
+            for e in range(n):
+                lam = a[e, e]
+                if lam > 1e-12 * top:
+                    # (V diag(1/lam) V^T)[r, j] summed with A^T[j, c6]
+                    w = 0.0
+                    for j in range(n):
+                        w += v[j, e] * cols[sel[j], c6]
+                    acc += v[r, e] * w / lam
+            out[r, c6] = acc
+
+
+@jit
 def point_cases(
     cols: NDArray[np.float64],
     sel: NDArray[np.int64],
@@ -268,11 +323,7 @@ def point_cases(
                 out[order[c], 1] = 0
                 out[order[c], 2] = -1
             return INF
-        a = np.empty((6, n))
-        for j in range(n):
-            for i in range(6):
-                a[i, j] = cols[sel[j], i]
-        pinv[:, :] = np.linalg.pinv(a, 1e-12)
+        _pseudo_inverse(gram, cols, sel, pinv)
     elif bounding:
         for j in range(n):
             aj = norm(cols[sel[j]], 0, 6)

@@ -130,6 +130,8 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         w0, w1 = scale_loads(loads.w0, kp.ell), scale_loads(loads.w1, kp.ell)
         k_trans = max(kp.k_normal, kp.k_tangential)
         k_rot = max(kp.k_bending, kp.k_torsion)
+        cols_t = np.zeros((c, 6))
+        node_cols = np.zeros((tree.n_nodes, 6))
     else:
         prm = np.zeros(11)
         prm[0] = judge.f_max
@@ -144,6 +146,8 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
             node_geo[node, 0] = float(np.linalg.norm(v[tree.lo[node] : tree.hi[node]] - cols[rep[node]], axis=1).max())
         w0, w1 = -loads.w0, -loads.w1
         k_trans = k_rot = 0.0
+        cols_t = np.ascontiguousarray(cols[tree.order])
+        node_cols = np.ascontiguousarray(cols[rep])
     angles = 2 * np.pi * np.arange(16) / 16
     problem = kernels.Problem(
         n=n,
@@ -163,6 +167,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         footprint=float(space.footprint), stroke=float(space.stroke), base_side=float(space.base_side),
         dirs=np.column_stack([np.cos(angles), np.sin(angles)]),
         cand_nz=np.ascontiguousarray(nrm[tree.order, 2]),
+        cols=cols_t, node_cols=node_cols, node_eta=np.ascontiguousarray(node_geo[:, 0]), zero1=np.zeros(c),
         dummy3=np.zeros((1, 1, 1)),
         dummy4=np.zeros((1, 1, 1, 1)),
     )

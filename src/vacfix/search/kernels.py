@@ -110,6 +110,14 @@ class Problem(NamedTuple):
     """(D, 2) unit directions of the margin bound."""
     cand_nz: NDArray[np.float64]
     """(C,) z component of each candidate's normal."""
+    cols: NDArray[np.float64]
+    """(C, 6) the point judge's equilibrium columns (zeros for compliance)."""
+    node_cols: NDArray[np.float64]
+    """(M, 6) the columns of each node's representative."""
+    node_eta: NDArray[np.float64]
+    """(M,) the largest deviation of a member's column from it."""
+    zero1: NDArray[np.float64]
+    """(C,) zeros."""
     dummy3: NDArray[np.float64]
     dummy4: NDArray[np.float64]
 
@@ -235,7 +243,7 @@ def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> fl
             if t < bar:
                 return t
         return judge_cases(kinv, p.wmap, pos, p.geo0, p.w0, p.w1, s.order, p.prm, bar, s.out, False, p.dummy3, p.dummy4, s.vec)
-    return point_cases(p.wmap[:, :, 0], pos, p.geo0[:, 0], p.w0, p.w1, s.order, p.prm[0], bar, s.out, False, np.empty((1, 1, 1)))
+    return point_cases(p.cols, pos, p.zero1, p.w0, p.w1, s.order, p.prm[0], bar, s.out, False, p.dummy3)
 
 
 @jit
@@ -546,8 +554,7 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
         if n == 2:
             ub = min(ub, _energy_bound(p, nodes))
         return ub
-    return point_cases(p.node_wmap[:, :, 0], sel, p.node_geo[:, 0], p.w0, p.w1, s.order, p.prm[0], bar, s.out, False,
-                       np.empty((1, 1, 1)))
+    return point_cases(p.node_cols, sel, p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, s.out, False, p.dummy3)
 
 
 # --- leaves: every configuration of a tuple of leaf nodes ---
