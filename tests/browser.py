@@ -29,8 +29,11 @@ def find_chromium() -> tuple[str, str] | None:
     return None
 
 
-def open_offline(url: str, screenshot: Path):
-    """Open url with the network disabled; return (console log entries, number of canvases in #view3d, webgl ok)."""
+def open_offline(url: str, screenshot: Path, scroll_to: str | None = None):
+    """Open url with the network disabled; return (console log entries, number of canvases in #view3d, webgl ok, resource URLs).
+
+    The screenshot is taken after scrolling the element with id ``scroll_to`` (if any) to the top of the window.
+    """
     import time
 
     from selenium import webdriver
@@ -63,6 +66,9 @@ def open_offline(url: str, screenshot: Path):
             "var gd = document.getElementById('view3d'); return !!(gd && gd._fullLayout && gd._fullLayout.scene);"
         )
         requests = driver.execute_script("return performance.getEntriesByType('resource').map(e => e.name)")
+        if scroll_to:
+            driver.execute_script(f"var e = document.getElementById({scroll_to!r}); if (e) e.scrollIntoView();")
+            time.sleep(1.0)
         driver.save_screenshot(str(screenshot))
         logs = driver.get_log("browser")
     finally:
