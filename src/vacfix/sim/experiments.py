@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from vacfix.io.plan_v2 import PlanFile
 from vacfix.sim.run import PressLoad, Segment, Simulator, default_params
 from vacfix.sim.scene import MM, Scene, SimParams, scene_from_plan
 
@@ -90,21 +91,21 @@ def run_cycles(sim: Simulator, screw_mm: NDArray[np.float64], axis: NDArray[np.f
     return results
 
 
-def experiments(data: dict[str, Any], mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, cycles: int = 10,
+def experiments(plan: PlanFile, mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, cycles: int = 10,
                 sigma_mm: float = 1.0, presses: tuple[float, ...] = (18.0, 25.0), torque_nmm: float = 300.0, clamp_force: float = 50.0,
                 seed: int = 0, params: SimParams | None = None) -> dict[str, Any]:
     """The paper's experiments, simulated: repeatability per screw at each press, balloons vs a rigid clamp."""
-    p = params or default_params(data)
-    base = scene_from_plan(data, None, mesh)
+    p = params or default_params(plan)
+    base = scene_from_plan(plan, None, mesh)
     balloons = Simulator(base, p)
-    clamp = Simulator(clamp_scene(base, np.array(data["inputs"]["mesh"]["bounds_mm"], float), clamp_force), p)
+    clamp = Simulator(clamp_scene(base, np.asarray(plan.mesh.bounds, float), clamp_force), p)
     rows: list[dict[str, Any]] = []
-    for s in data["inputs"]["screws"]:
-        row: dict[str, Any] = {"id": s["id"]}
+    for s in plan.screws:
+        row: dict[str, Any] = {"id": s.id}
         for press in presses:
             for name, sim in (("balloons", balloons), ("clamp", clamp)):
                 rng = np.random.default_rng([seed, int(press * 10), len(rows)])
-                ok = run_cycles(sim, np.array(s["position"], float), np.array(s["axis"], float), press, torque_nmm, cycles, sigma_mm, rng)
+                ok = run_cycles(sim, np.asarray(s.position, float), np.asarray(s.axis, float), press, torque_nmm, cycles, sigma_mm, rng)
                 row[f"{name}_{press:g}N"] = sum(ok) / len(ok)
         rows.append(row)
     return {

@@ -28,6 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
+from vacfix.io.plan_v2 import PlanFile
+from vacfix.results import Configuration
 from vacfix.sim.scene import MM, Scene, SimParams, require_mujoco, ring_sphere_names, scene_from_plan, scene_xml
 
 MODELS = ("compliance", "lp", "point")
@@ -353,24 +355,11 @@ Verdicts = dict[str, dict[str, tuple[bool, float | None]]]
 """screw id -> model name -> (holds, threshold N or None = never/unknown)."""
 
 
-def model_verdicts(config: dict[str, Any]) -> Verdicts:
-    """The quasi-static verdicts of one plan.json configuration, per screw and model.
-
-    The one place that knows where plan.json keeps them: ``"compliance"`` (the
-    judge) and ``"lp"`` from ``area[...]`` (``compliance_holds`` /
-    ``compliance_threshold_n``, ``lp_holds`` / ``lp_capacity_n``), ``"point"``
-    from ``screws[...]`` (``holds`` / ``threshold_n``). A model missing from
-    the file is missing from the answer.
-    """
+def model_verdicts(config: Configuration) -> Verdicts:
+    """The quasi-static verdicts of one configuration, per screw and model (holds, threshold or None for never)."""
     out: Verdicts = {}
-    for s in config.get("screws", []):
-        out.setdefault(str(s["id"]), {})["point"] = (bool(s["holds"]), _num(s.get("threshold_n")))
-    for a in config.get("area", []) or []:
-        row = out.setdefault(str(a["id"]), {})
-        if a.get("compliance_holds") is not None:
-            row["compliance"] = (bool(a["compliance_holds"]), _num(a.get("compliance_threshold_n")))
-        if a.get("lp_holds") is not None:
-            row["lp"] = (bool(a["lp_holds"]), _num(a.get("lp_capacity_n")))
+    for v in config.verdicts:
+        out[str(v.screw.id)] = {name: (bool(getattr(v, name).holds), _num(getattr(v, name).threshold)) for name in MODELS}
     return out
 
 
@@ -382,14 +371,13 @@ def _round(v: float, digits: int) -> float | None:
     return None if not math.isfinite(v) else round(v, digits)
 
 
-def default_params(data: dict[str, Any]) -> SimParams:
+def default_params(plan: PlanFile) -> SimParams:
     """SimParams with the plan's friction and the judge's tolerances."""
-    cfg = data["inputs"]["config"]
-    return SimParams(mu=float(cfg.get("mu", SimParams.mu)), tol_mm=float(cfg.get("move_tol_mm", SimParams.tol_mm)),
-                     tol_deg=float(cfg.get("tilt_tol_deg", SimParams.tol_deg)))
+    cfg = plan.config
+    return SimParams(mu=float(cfg.mu), tol_mm=float(cfg.move_tol_mm), tol_deg=float(cfg.tilt_tol_deg))
 
 
-def simulate_plan(data: dict[str, Any], params: SimParams | None = None, screw_ids: list[str] | None = None,
+def simulate_plan(plan: PlanFile, params: SimParams | None = None, screw_ids: list[str] | None = None,
                   mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, n_values: list[int] | None = None) -> dict[str, Any]:
     """Per configuration and screw: MuJoCo's verdict and threshold beside each quasi-static model's.
 
@@ -406,25 +394,25 @@ def simulate_plan(data: dict[str, Any], params: SimParams | None = None, screw_i
         ``model_holds_mujoco_fails`` lists every row where a model says
         "holds" at the required press and MuJoCo fails.
     """
-    p = params or default_params(data)
-    press = float(data["inputs"]["config"]["press_n"])
+    p = params or default_params(plan)
+    press = float(plan.config.press_n)
     out: dict[str, Any] = {"params": dict(p.__dict__), "press_n": press, "configurations": {}}
-    ns = n_values or [int(k) for k, v in data["configurations"].items() if v is not None]
+    ns = n_values or [n for n, v in plan.configurations.items() if v is not None]
     total = 0
     counts = {m: {"pairs": 0, "agree": 0} for m in MODELS}
     false_holds: list[dict[str, Any]] = []
     for n in ns:
-        cfg = data["configurations"].get(str(n))
+        cfg = plan.configurations.get(n)
         if cfg is None:
             continue
-        sim = Simulator(scene_from_plan(data, n, mesh), p)
+        sim = Simulator(scene_from_plan(plan, n, mesh), p)
         verdicts = model_verdicts(cfg)
         rows = []
-        for s in data["inputs"]["screws"]:
-            sid = str(s["id"])
+        for s in plan.screws:
+            sid = str(s.id)
             if screw_ids and sid not in screw_ids:
                 continue
-            v = sim.verdict(np.array(s["position"], float), np.array(s["axis"], float), float(s.get("torque", 0.0)), press)
+            v = sim.verdict(np.asarray(s.position, float), np.asarray(s.axis, float), float(s.torque), press)
             mj_holds = bool(v["holds"])
             row: dict[str, Any] = {
                 "id": sid,

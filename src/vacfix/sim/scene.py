@@ -91,6 +91,7 @@ from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
 from vacfix.inputs.cups import CupModel
+from vacfix.io.plan_v2 import PlanFile
 
 MM = 1e-3
 """Metres per millimetre."""
@@ -455,43 +456,40 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
     return "\n".join(parts)
 
 
-def scene_from_plan(data: dict[str, Any], n: int | None = None, mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None,
+def scene_from_plan(plan: PlanFile, n: int | None = None, mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None,
                     mesh_file: str | None = None) -> Scene:
-    """A scene for configuration n of a plan.json (default: the plan's).
+    """A scene for configuration n of a plan (default: the plan's).
 
-    The cup's radius, f_max and stiffnesses come from ``inputs.cup`` (a plan
-    written before the stiffness keys existed gets the catalogue's documented
-    defaults); without a mesh the inertia is that of the bounding box.
+    The cup's radius, f_max and stiffnesses come from the plan's cup; without
+    a mesh the inertia is that of the bounding box.
 
     Raises:
         ConfigError: when the plan has no configuration n.
     """
-    n = n or data["plan"]["n"]
-    c = data["configurations"].get(str(n))
+    n = n or plan.chosen_n
+    c = plan.configurations.get(n) if n is not None else None
     if c is None:
-        raise ConfigError(f"the plan has no {n}-module configuration (it has {sorted(k for k, v in data['configurations'].items() if v)})")
-    part = data["inputs"]["part"]
-    cup = data["inputs"]["cup"]
-    com = np.array(part["com_mm"], float)
-    mass = float(part["mass_kg"])
+        have = sorted(k for k, v in plan.configurations.items() if v is not None)
+        raise ConfigError(f"the plan has no {n}-module configuration (it has {have}): pick one of those")
+    com = np.asarray(plan.com, float)
+    mass = float(plan.mass_kg)
     if mesh is not None:
         inertia = inertia_from_mesh(mesh[0], mesh[1], mass, com)
     else:
-        lo, hi = np.array(data["inputs"]["mesh"]["bounds_mm"], float)
+        lo, hi = plan.mesh.bounds
         e = (hi - lo) * MM
         inertia = mass / 12.0 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
-    k_n = float(cup.get("stiffness_normal_n_mm", _cup_default("stiffness_normal_n_mm")))
-    k_t = float(cup.get("stiffness_tangential_n_mm", _cup_default("stiffness_tangential_n_mm")))
+    cup = plan.cup
     return Scene(
         mass=mass,
         com=com * MM,
         inertia=inertia,
-        contacts=np.array(c["points"], float).reshape(-1, 3) * MM,
-        normals=np.array(c["normals"], float).reshape(-1, 3),
-        radius=float(cup["radius_mm"]) * MM,
-        f_max=float(cup["f_max_n"]),
-        k_normal=k_n * 1000.0,
-        k_tangential=k_t * 1000.0,
+        contacts=np.asarray(c.points, float).reshape(-1, 3) * MM,
+        normals=np.asarray(c.normals, float).reshape(-1, 3),
+        radius=float(cup.radius_mm) * MM,
+        f_max=float(cup.f_max_n),
+        k_normal=float(cup.stiffness_normal_n_mm) * 1000.0,
+        k_tangential=float(cup.stiffness_tangential_n_mm) * 1000.0,
         mesh_file=mesh_file,
     )
 
