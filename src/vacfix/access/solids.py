@@ -200,8 +200,11 @@ def module_pieces(points: NDArray[np.float64], table_z: float, module: ModuleGeo
 
 
 def table_slab(table: Table, table_z: float, window_lo: NDArray[np.float64], window_hi: NDArray[np.float64],
-               thickness: float = 20.0) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """The table top as a box under table_z, cut to the table rectangle within an XY window (mm)."""
+               thickness: float = 1.0) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The table top as a thin box under table_z, cut to the table rectangle within an XY window (mm).
+
+    Thin, so that a tool reaching through it reports the table's top (within the thickness) as what it meets.
+    """
     x0, y0 = max(table.x0, float(window_lo[0])), max(table.y0, float(window_lo[1]))
     x1, y1 = min(table.x1, float(window_hi[0])), min(table.y1, float(window_hi[1]))
     if x0 >= x1 or y0 >= y1:

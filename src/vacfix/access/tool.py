@@ -155,7 +155,8 @@ def part_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, ins
     out = []
     for s in screws:
         hit = tube_against(part.tris, s, tool, tool.clearance_mm)
-        within = not math.isfinite(hit.clearance_mm) and _inside_tool(s, tool, inside)
+        # No surface inside the tool's cylinders: the tool lies wholly inside or wholly outside the material.
+        within = hit.clearance_mm >= 0 and _inside_tool(s, tool, inside)
         ok = hit.clearance_mm >= tool.clearance_mm and not within
         out.append(ToolAccess(s.id, ok, ok, hit.clearance_mm, hit.clearance_mm, hit.max_diameter_mm,
                               "" if ok else "part", hit.first_mm if not ok else math.nan, (), within))
