@@ -107,6 +107,8 @@ class ToolAccess:
     """Module ids (1-based) whose solids the tool intersects."""
     inside_part: bool = False
     """The tool lies wholly inside the part's material (a screw position inside the part?)."""
+    part_first_hit_mm: float = math.nan
+    """Where the tool meets the part first (mm behind the screw point; NaN when the part is clear)."""
 
     @property
     def message(self) -> str:
@@ -116,9 +118,12 @@ class ToolAccess:
             return f"screw {self.screw_id}: the tool reaches it ({room})"
         if self.inside_part:
             return f"screw {self.screw_id}: the tool would lie inside the part: is the screw position inside the material?"
-        what = f"{self.first_hit} {self.first_hit_mm:.1f} mm behind the screw point" if self.first_hit else "an obstacle"
-        head = "the tool cannot reach it" if not self.reachable else "the fixture blocks the tool"
-        return f"screw {self.screw_id}: {head}: it meets {what} (clearance {self.clearance_mm:.1f} mm; widest tool that passes the part Ø{self.max_diameter_mm:.1f} mm)"
+        if not self.reachable:
+            return (f"screw {self.screw_id}: the tool cannot reach it: it meets the part {self.part_first_hit_mm:.1f} mm behind the "
+                    f"screw point (clearance {self.part_clearance_mm:.1f} mm; the widest tool that passes is Ø{self.max_diameter_mm:.1f} mm)")
+        who = ", ".join(f"module {i}" for i in self.blocking_modules) or "the table"
+        return (f"screw {self.screw_id}: the fixture blocks the tool ({who}); coming in along its axis it meets {self.first_hit} "
+                f"{self.first_hit_mm:.1f} mm behind the screw point (clearance {self.clearance_mm:.1f} mm)")
 
     def to_dict(self) -> dict[str, Any]:
         """plan.json's per-screw ``tool_access`` entry (null for infinite / undefined numbers)."""
@@ -130,7 +135,8 @@ class ToolAccess:
             "screw": self.screw_id, "reachable": self.reachable, "clear": self.clear, "clearance_mm": num(self.clearance_mm),
             "part_clearance_mm": num(self.part_clearance_mm), "max_tool_diameter_mm": num(self.max_diameter_mm),
             "first_hit": self.first_hit or None, "first_hit_mm": num(self.first_hit_mm),
-            "blocking_modules": list(self.blocking_modules), "inside_part": self.inside_part, "message": self.message,
+            "part_first_hit_mm": num(self.part_first_hit_mm), "blocking_modules": list(self.blocking_modules),
+            "inside_part": self.inside_part, "message": self.message,
         }
 
 
@@ -158,8 +164,9 @@ def part_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, ins
         # No surface inside the tool's cylinders: the tool lies wholly inside or wholly outside the material.
         within = hit.clearance_mm >= 0 and _inside_tool(s, tool, inside)
         ok = hit.clearance_mm >= tool.clearance_mm and not within
+        first = hit.first_mm if not ok else math.nan
         out.append(ToolAccess(s.id, ok, ok, hit.clearance_mm, hit.clearance_mm, hit.max_diameter_mm,
-                              "" if ok else "part", hit.first_mm if not ok else math.nan, (), within))
+                              "" if ok else "part", first, (), within, first))
     return tuple(out)
 
 
@@ -209,7 +216,7 @@ def tool_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, *, 
                     first, first_t = name, hit.first_mm
         clear = acc.reachable and not blocking and not on_table
         out.append(ToolAccess(s.id, acc.reachable, clear, best, acc.part_clearance_mm, acc.max_diameter_mm, first,
-                              first_t, tuple(sorted(blocking)), acc.inside_part))
+                              first_t, tuple(sorted(blocking)), acc.inside_part, acc.part_first_hit_mm))
     return tuple(out)
 
 
