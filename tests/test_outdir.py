@@ -7,6 +7,7 @@ import fcntl
 import json
 import os
 import signal
+import time
 from pathlib import Path
 
 import pytest
@@ -256,12 +257,15 @@ def test_a_swallowed_interrupt_still_stops_the_commit(cwd):
         with pytest.raises(KeyboardInterrupt):
             with OutputDir(out) as od, od.stage() as tmp:
                 (tmp / "a").write_text("1")
+                swallowed = False
                 try:
                     os.kill(os.getpid(), signal.SIGINT)
-                    for _ in range(1000):  # the handler runs between bytecodes
+                    deadline = time.monotonic() + 10
+                    while time.monotonic() < deadline:  # the interrupt arrives between bytecodes
                         pass
                 except KeyboardInterrupt:
-                    pass  # what a library's `except BaseException` does
+                    swallowed = True  # what a library's `except BaseException` does
+                assert swallowed
     finally:
         restore()
     assert not out.exists() and litter(cwd) == []

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import os
 import signal
 import sys
 import tempfile
@@ -72,7 +73,27 @@ def _bug(debug: bool) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code."""
+    """Run the command line; return the exit code.
+
+    Run as the program (no ``argv``), an interrupted run ends with
+    ``os._exit`` once its one line is printed and its temporary files are
+    gone: interpreter shutdown after an interrupt in the middle of native
+    thread pools (scipy's k-d tree queries, numba) can crash (SIGSEGV,
+    measured: 9 to 15 of 20 signals during the normals stage), and there is
+    nothing left to finalise.
+    """
+    code = _main(argv)
+    if argv is None and code in (130, 143):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+    return code
+
+
+def _main(argv: Sequence[str] | None) -> int:
     restore = install_signal_handlers()
     robust_streams()
     debug = False

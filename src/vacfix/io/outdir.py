@@ -47,7 +47,10 @@ complete). An existing entry not in the manifest is never overwritten.
 KeyboardInterrupt and SIGTERM raise :class:`Terminated` and remembers that
 they came, so a library that swallows the exception (some optional imports
 catch ``BaseException``) cannot make the run carry on and commit: the commit
-checks :func:`check_interrupted` with both signals blocked.
+checks :func:`check_interrupted` with both signals blocked. Where raising at
+once is unsafe (right after a numba kernel returns, see :func:`_on_signal`)
+the exception comes at the next check point, or from a watchdog thread as
+soon as the main thread is elsewhere.
 
 Testing knobs: ``VACFIX_SWAP=rename`` forces the two-rename fallback, and
 ``VACFIX_TEST_CRASH_AT=<point>`` makes the process SIGKILL itself at a named
@@ -104,34 +107,142 @@ _received: list[int] = []
 _committed: list[Path] = []
 
 
-def raise_on_sigterm(signum: int, frame: FrameType | None) -> None:
-    """A SIGTERM handler that unwinds the run like Ctrl-C does."""
-    _received.append(signum)
-    raise Terminated()
+_delivered: list[bool] = []
+_generation = [0]
+_critical = [0]
+_UNSAFE: list[str] = []
 
 
-def _raise_on_sigint(signum: int, frame: FrameType | None) -> None:
+def _unsafe_dirs() -> list[str]:
+    """Where an interrupt must not be raised: vacfix's own modules (they call numba kernels), numba, llvmlite."""
+    if not _UNSAFE:
+        import importlib.util
+
+        _UNSAFE.append(os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep)
+        for name in ("numba", "llvmlite"):
+            try:
+                spec = importlib.util.find_spec(name)
+            except (ImportError, ValueError):
+                spec = None
+            for loc in (spec.submodule_search_locations or []) if spec is not None else []:
+                _UNSAFE.append(os.path.abspath(loc) + os.sep)
+    return _UNSAFE
+
+
+def _safe(frame: FrameType | None) -> bool:
+    name = frame.f_code.co_filename if frame is not None else ""
+    return _critical[0] == 0 and not any(name.startswith(d) for d in _UNSAFE)
+
+
+def _kind() -> type[BaseException]:
+    return Terminated if _received and _received[0] == signal.SIGTERM else KeyboardInterrupt
+
+
+def _on_signal(signum: int, frame: FrameType | None) -> None:
+    """The Python-level handler (used where signals cannot be waited for in a thread): remember the
+    signal; raise at once in other packages' code, else at the next check point."""
     _received.append(signum)
-    raise KeyboardInterrupt()
+    if _safe(frame):
+        _delivered.append(True)
+        raise _kind()()
+
+
+raise_on_sigterm = _on_signal
+"""The SIGTERM handler (it unwinds the run like Ctrl-C does)."""
+
+
+def _inject(main: int) -> None:
+    """Raise the interrupt in the main thread as soon as it runs code where that is safe."""
+    import ctypes
+    import time as _time
+
+    set_async = ctypes.pythonapi.PyThreadState_SetAsyncExc
+    set_async.argtypes = [ctypes.c_ulong, ctypes.py_object]
+    gen = _generation[0]
+    while not _delivered and _generation[0] == gen:
+        frame = sys._current_frames().get(main)
+        if frame is not None and _safe(frame):
+            _delivered.append(True)
+            set_async(main, _kind())
+            return
+        _time.sleep(0.02)
+
+
+def _watch(gen: int, sigs: set[int], main: int) -> None:
+    """Receive SIGINT/SIGTERM for the whole process (every thread has them blocked) and pass them on."""
+    while True:
+        try:
+            info = signal.sigtimedwait(sigs, 0.1)
+        except (OSError, ValueError):
+            return
+        if _generation[0] != gen:  # the command is over: hand the signal back to the main thread
+            if info is not None:
+                signal.pthread_kill(main, info.si_signo)
+            return
+        if info is None:
+            continue
+        if _delivered and _received:  # a second Ctrl-C while the first is being handled: quit now
+            os.write(2, b"vacfix: interrupted again; quitting now\n")
+            os._exit(143 if info.si_signo == signal.SIGTERM else 130)
+        _received.append(info.si_signo)
+        _inject(main)
+
+
+def _clear_async() -> None:
+    """Drop an interrupt queued for the main thread but not raised yet."""
+    try:
+        import ctypes
+        import threading
+
+        clear = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_ulong, ctypes.c_void_p)(("PyThreadState_SetAsyncExc", ctypes.pythonapi))
+        ident = threading.main_thread().ident
+        if ident is not None:
+            clear(ident, None)
+    except (AttributeError, OSError, ImportError):
+        pass
 
 
 def install_signal_handlers() -> Callable[[], None]:
     """SIGINT -> KeyboardInterrupt, SIGTERM -> Terminated, both remembered; returns a restore function.
 
-    A SIGINT that the process inherited as ignored (a background job) stays
-    ignored. Outside the main thread nothing is installed.
+    Where the system allows (POSIX), SIGINT and SIGTERM are blocked in every
+    thread and received by one watcher thread (``sigtimedwait``), so no thread
+    of a numba, OpenMP or BLAS pool is ever interrupted by them: an
+    interrupted numba kernel crashes the process (SIGSEGV; measured on the
+    2-module scan of the example: 4 of 24 Ctrl-Cs, none of 24 this way). The
+    watcher raises the exception in the main thread (CPython's asynchronous
+    exception, raised between bytecodes) once the main thread runs code other
+    than vacfix's own or numba's; vacfix's code raises it at its next check
+    point (every progress line, the commit, the end of the command). A second
+    signal while the first is handled quits at once. A SIGINT that the process
+    inherited as ignored (a background job) stays ignored. Outside the main
+    thread nothing is installed.
     """
+    import threading
+
     _received.clear()
     _committed.clear()
+    _delivered.clear()
+    _generation[0] += 1
+    _unsafe_dirs()
     old: dict[int, Any] = {}
-    try:
-        if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-            old[signal.SIGINT] = signal.signal(signal.SIGINT, _raise_on_sigint)
-        old[signal.SIGTERM] = signal.signal(signal.SIGTERM, raise_on_sigterm)
-    except ValueError:  # not in the main thread
-        pass
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        old[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
+    old[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)
+    mask = None
+    main = threading.main_thread().ident
+    if hasattr(signal, "pthread_sigmask") and hasattr(signal, "sigtimedwait") and main is not None:
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, set(old))
+        threading.Thread(target=_watch, args=(_generation[0], set(old), main), name="vacfix-signals", daemon=True).start()
 
     def restore() -> None:
+        _generation[0] += 1
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if _received:
+            _clear_async()
         for sig, handler in old.items():
             try:
                 signal.signal(sig, handler)
@@ -148,11 +259,9 @@ def interrupted() -> int | None:
 
 def check_interrupted() -> None:
     """Raise KeyboardInterrupt or Terminated if a signal came, even if something swallowed it."""
-    sig = interrupted()
-    if sig == signal.SIGTERM:
-        raise Terminated()
-    if sig is not None:
-        raise KeyboardInterrupt()
+    if _received:
+        _delivered.append(True)
+        raise _kind()()
 
 
 def committed() -> list[Path]:
@@ -174,15 +283,16 @@ def terminated_in(exc: BaseException | None, kind: type[BaseException] | None = 
 
 @contextmanager
 def _signals_blocked() -> Iterator[None]:
+    """No interrupt is raised inside (a commit, a cleanup): it comes right after."""
+    _critical[0] += 1
     mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
-        yield
-        return
-    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM}) if mask is not None else None
     try:
         yield
     finally:
-        mask(signal.SIG_SETMASK, old)
+        if mask is not None:
+            mask(signal.SIG_SETMASK, old)
+        _critical[0] -= 1
 
 
 def _crash_point(name: str) -> None:
@@ -632,7 +742,7 @@ class OutputDir:
         own_term = None
         if signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
             try:
-                own_term = signal.signal(signal.SIGTERM, raise_on_sigterm)
+                own_term = signal.signal(signal.SIGTERM, _on_signal)
             except ValueError:
                 own_term = None
         try:
