@@ -188,6 +188,7 @@ def test_a_deep_skirt_over_the_base_caps_the_table(depth: float, dropped: bool) 
     assert acc.table_hi[0] == pytest.approx(min(100 - m.zero_height_mm, cap))
     assert acc.table_lo[0] == pytest.approx(100 - m.zero_height_mm - m.stroke_mm)
     assert bool(acc.reason[0] == 4) == dropped  # 'no_table_height'
+    assert bool(acc.capped[0]) == (not dropped)  # kept, but the search's z-spread rule alone does not see the cap
     assert acc.clearances.column_gap[0] > 0
 
 

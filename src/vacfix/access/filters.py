@@ -65,6 +65,8 @@ class CandidateAccess:
     """Per screw: the tool against the part (reachable or not)."""
     blockers: ToolBlockers
     """Per candidate and screw: the module blocks that screw's tool."""
+    stroke_mm: float = 0.0
+    """The stroke the table intervals were built with (mm)."""
 
     def __post_init__(self) -> None:
         c = self.points.shape[0]
@@ -75,6 +77,12 @@ class CandidateAccess:
     @property
     def n_candidates(self) -> int:
         return int(self.points.shape[0])
+
+    @property
+    def capped(self) -> NDArray[np.bool_]:
+        """(C,) kept candidates whose table interval is narrower than the reach alone (a base over which the part
+        or a tool comes low, or the table plane): for them the search's z-spread rule is not the whole reach rule."""
+        return np.asarray(self.keep & (self.table_hi < self.table_lo + self.stroke_mm - 1e-9))
 
     def counts(self) -> dict[str, int]:
         """Candidates kept and dropped per reason."""
@@ -146,4 +154,4 @@ def candidate_filters(points: NDArray[np.float64], part: Any, screws: Sequence[S
     for name, bad in tests:
         reason[(reason == 0) & bad] = REASONS.index(name)
     return CandidateAccess(points=p, keep=reason == 0, reason=reason, clearances=cl, table_lo=cl.table_lo, table_hi=hi_tools,
-                           tools=tools, blockers=blockers)
+                           tools=tools, blockers=blockers, stroke_mm=module.stroke_mm)

@@ -168,6 +168,9 @@ def plan_with_access(
         conf = pl._configuration(res, idx, pts, judge_normals, seats, part, screw_list, loads, cup_model, cfg)
         if constrained and cfg.table_z_mm is None:
             tz = centred_table_z(access.table_lo[res.config], access.table_hi[res.config])
+            if not math.isfinite(tz):
+                warnings.append(f"the best {n}-module configuration has no table height that clears every base: the search "
+                                "checks the z-spread within the stroke, not the caps that parts over the bases set")
             if math.isfinite(tz) and not math.isclose(tz, conf.table_z_mm):
                 conf = dataclasses.replace(conf, table_z_mm=tz, modules=pl._modules(conf.points, conf.normals, conf.record_index,
                                                                                      seats.flatness_mm[res.config], cup_model, tz))

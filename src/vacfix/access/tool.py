@@ -140,13 +140,23 @@ class ToolAccess:
         }
 
 
+_PROBE_ANGLES = (0.4, 2.5, 4.6)
+"""Directions (rad) of the three probe points about the tool's axis, off any grid a CAD part is built on."""
+
+
 def _inside_tool(screw: Screw, tool: ToolSpec, inside: InsideTest | None) -> bool:
-    """With no surface inside the tool's cylinders, the tool is wholly in or wholly out: test one point."""
+    """With no surface inside the tool's cylinders, the tool is wholly in or wholly out of the material.
+
+    Three points inside the body's cylinder (half its radius off the axis, mid-length) vote, so that
+    one vertical line grazing a wall of the part (where a parity count is fragile) cannot decide.
+    """
     if inside is None:
         return False
-    t0, t1, _ = tool.segments()[-1]
-    p = np.asarray(screw.position) - 0.5 * (t0 + t1) * np.asarray(screw.axis)
-    return bool(inside(p[None, :])[0])
+    t0, t1, r = tool.segments()[-1]
+    e1, e2, d = tool_frame(screw)
+    centre = np.asarray(screw.position) + 0.5 * (t0 + t1) * d
+    probes = np.array([centre + 0.5 * r * (np.cos(a) * e1 + np.sin(a) * e2) for a in _PROBE_ANGLES])
+    return bool(np.count_nonzero(inside(probes)) >= 2)
 
 
 def part_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, inside: InsideTest | None = None) -> tuple[ToolAccess, ...]:
