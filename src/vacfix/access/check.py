@@ -59,7 +59,8 @@ class FixtureCheck:
 
 
 def check_configuration(points: NDArray[np.float64], table_z: float, part: Any, screws: Sequence[Screw], module: ModuleGeometry,
-                        table: Table | None = None, tool: ToolSpec | None = None, inside: InsideTest | None = None) -> FixtureCheck:
+                        table: Table | None = None, tool: ToolSpec | None = None, inside: InsideTest | None = None,
+                        part_results: Sequence[ToolAccess] | None = None) -> FixtureCheck:
     """Check one configuration with its contacts at points (n, 3) and the table at table_z.
 
     Args:
@@ -71,12 +72,14 @@ def check_configuration(points: NDArray[np.float64], table_z: float, part: Any, 
         table: the table's rectangle (unbounded when None).
         tool: the screwdriver (default when None).
         inside: point-in-part test for closed meshes.
+        part_results: each screw's tool against the part alone, when known (``CandidateAccess.tools``).
     """
     table = table or Table()
     tool = tool or ToolSpec()
     soup = TriangleSoup.of(part)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    tools = tool_access(soup, screws, tool, points=p, table_z=table_z, module=module, table=table, inside=inside)
+    tools = tool_access(soup, screws, tool, points=p, table_z=table_z, module=module, table=table, inside=inside,
+                        part_results=part_results)
     blocks: list[tuple[str, ...]] = [tuple(t.screw_id for t in tools if i + 1 in t.blocking_modules and t.reachable) for i in range(p.shape[0])]
     modules, table_gap = check_modules(p, table_z, soup, module, table, blocks)
     return FixtureCheck(float(table_z), modules, table_gap, tools)

@@ -176,7 +176,8 @@ def plan_with_access(
                                                                                      seats.flatness_mm[res.config], cup_model, tz))
         by_n[n] = conf
         t0 = time.perf_counter()
-        checks[n] = check_configuration(conf.points, conf.table_z_mm, soup, screw_list, module, settings.table, settings.tool, inside)
+        checks[n] = check_configuration(conf.points, conf.table_z_mm, soup, screw_list, module, settings.table, settings.tool, inside,
+                                        access.tools)
         t_checks += time.perf_counter() - t0
     stage.stop()
     stage.times["access_checks"] = t_checks

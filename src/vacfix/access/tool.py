@@ -182,7 +182,7 @@ def part_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, ins
 
 def tool_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, *, points: NDArray[np.float64] | None = None,
                 table_z: float | None = None, module: ModuleGeometry | None = None, table: Table | None = None,
-                inside: InsideTest | None = None) -> tuple[ToolAccess, ...]:
+                inside: InsideTest | None = None, part_results: Sequence[ToolAccess] | None = None) -> tuple[ToolAccess, ...]:
     """Each screw's tool against the part and, given a configuration, its modules and the table.
 
     Args:
@@ -194,8 +194,9 @@ def tool_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, *, 
         module: the modules' solids.
         table: the table's rectangle (the table top is an obstacle too).
         inside: a point-in-part test for closed meshes.
+        part_results: :func:`part_access` of the same screws and tool, when already known (the filters have it).
     """
-    base = part_access(part, screws, tool, inside)
+    base = tuple(part_results) if part_results is not None else part_access(part, screws, tool, inside)
     if points is None:
         return base
     if table_z is None or module is None:
