@@ -5,11 +5,13 @@
 * :mod:`vacfix.sim.run`: the one press-and-measure loop, the per-screw verdict,
   the plan check against the quasi-static models, video frames.
 * :mod:`vacfix.sim.experiments`: the repeatability study and the rigid-clamp comparison.
+* :mod:`vacfix.sim.montecarlo`: random draws from an uncertainty set, the fraction that hold per screw.
 
 Importing this package does not import MuJoCo; building a :class:`Simulator` does.
 """
 
 from vacfix.sim.experiments import clamp_scene, experiments, run_cycles
+from vacfix.sim.montecarlo import Draws, MonteCarloResult, draw_members, monte_carlo, monte_carlo_plan
 from vacfix.sim.run import (
     MODELS,
     PressLoad,
@@ -35,6 +37,8 @@ from vacfix.sim.scene import (
 __all__ = [
     "MM",
     "MODELS",
+    "Draws",
+    "MonteCarloResult",
     "PressLoad",
     "Scene",
     "Segment",
@@ -43,9 +47,12 @@ __all__ = [
     "Trace",
     "clamp_scene",
     "default_params",
+    "draw_members",
     "experiments",
     "inertia_from_mesh",
     "model_verdicts",
+    "monte_carlo",
+    "monte_carlo_plan",
     "render_frames",
     "require_mujoco",
     "run_cycles",

@@ -325,30 +325,38 @@ class Simulator:
         refined = fine.first_exceed_press(p.tol_mm, p.tol_deg)
         return refined if math.isfinite(refined) else first
 
-    def verdict(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque: float, press: float) -> dict[str, Any]:
-        """Ramp smoothly to the required press and hold: did the part stay put? Then the dynamic threshold.
+    def hold(self, load: PressLoad, press: float) -> dict[str, Any]:
+        """Settle, ramp smoothly to the required press and hold it: did the part stay put?
 
         Returns:
             ``holds``, ``max_displacement_mm`` (largest finite), ``max_tilt_deg``,
-            ``threshold_n`` (inf: never within the threshold ramp), ``seal_lost``
-            (1-based cups whose seal opened at the required press), ``blew_up``
-            (the simulation diverged: the part counts as gone), ``settled`` (the
-            part came to rest under gravity before the press; if not, a
-            threshold near 0 means it was already on its way out).
+            ``seal_lost`` (1-based cups whose seal opened), ``blew_up`` (the
+            simulation diverged: the part counts as gone), ``settled`` (the part
+            came to rest under gravity before the press).
         """
         p = self.params
         ref = self.settle()
         settled = self.settled
-        tr = self.press(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float), float(torque)),
-                        [Segment(p.ramp_s, press, smooth=True), Segment(p.hold_s, press)], ref)
+        tr = self.press(load, [Segment(p.ramp_s, press, smooth=True), Segment(p.hold_s, press)], ref)
         finite = np.isfinite(tr.displacement_mm)
         moved = float(np.max(tr.displacement_mm[finite], initial=0.0))
         tilted = float(tr.tilt_deg.max())
         holds = bool(np.all(finite) and moved < p.tol_mm and tilted < p.tol_deg)
         lost = [int(j) + 1 for j in np.flatnonzero(np.isfinite(tr.seal_lost_s))]
-        threshold = self.threshold(screw_mm, axis, torque)
-        return {"holds": holds, "max_displacement_mm": moved, "max_tilt_deg": tilted, "threshold_n": threshold, "seal_lost": lost,
+        return {"holds": holds, "max_displacement_mm": moved, "max_tilt_deg": tilted, "seal_lost": lost,
                 "blew_up": not bool(np.all(finite)), "settled": settled}
+
+    def verdict(self, screw_mm: NDArray[np.float64], axis: NDArray[np.float64], torque: float, press: float) -> dict[str, Any]:
+        """:meth:`hold` at the required press, then the dynamic threshold.
+
+        Returns:
+            :meth:`hold`'s keys and ``threshold_n`` (inf: never within the
+            threshold ramp; if the part did not settle, a threshold near 0 means
+            it was already on its way out).
+        """
+        out = self.hold(PressLoad(np.asarray(screw_mm, float), np.asarray(axis, float), float(torque)), press)
+        out["threshold_n"] = self.threshold(screw_mm, axis, torque)
+        return out
 
 
 Verdicts = dict[str, dict[str, tuple[bool, float | None]]]

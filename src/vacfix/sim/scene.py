@@ -376,7 +376,8 @@ def scene_xml(scene: Scene, p: SimParams) -> str:
     contact_solref = f"{2 * dt:.6g} 1"  # the shortest time constant MuJoCo keeps stable, critically damped
     contact_solimp = f"{d:.6g} {d:.6g} 0.001"  # constant impedance: static stiffness m_eff / ((1 - d) tc^2)
     pad_mass = p.pad_mass_ratio * scene.mass
-    pad_inertia = (pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 2.0)
+    # a thin disk (A + B = C), C a hair smaller so that printing 9 digits never breaks MuJoCo's A + B >= C
+    pad_inertia = (pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 2.0 * (1 - 1e-6))
     stiff = scene.cup_stiffness()
     damping = scene.pad_damping(p.damping_ratio)  # (n, 6)
     frames = scene.frames()  # (n, 3, 3)
