@@ -16,6 +16,8 @@ with two screws driven from below, and every shared mesh of
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
 import math
 import sys
 import time
@@ -170,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the example and the rim plate only")
     ap.add_argument("--time-limit", type=float, default=10.0, help="search time limit per plan (s), as the CLI's default")
+    ap.add_argument("--bench", type=Path, help="the JSON of `python benchmarks/access_cases.py --json FILE`, for the cost section")
     args = ap.parse_args(argv)
     cfg = Config(time_limit_s=args.time_limit)
     settings = AccessSettings(SGB10_MODULE, Table(), ToolSpec())
@@ -222,6 +225,16 @@ def main(argv: list[str] | None = None) -> int:
         "pairwise rules (the spacing rule and the reach) and that the filters remove, then the base rule; the COM test is",
         "not pairwise and not counted.",
         "",
+        "In Python (until the pipeline takes the settings, `vacfix.access.planner.plan_with_access` is the planner with",
+        "the checks):",
+        "",
+        "```python",
+        "from vacfix.access import AccessSettings, SGB10_MODULE, Table, ToolSpec, candidate_filters, check_configuration",
+        "acc = candidate_filters(points, part, screws, SGB10_MODULE, Table(-110, -70, 75, 70), ToolSpec(diameter_mm=30))",
+        "acc.keep, acc.why(i), acc.tools[s].message      # keep-mask, reasons, each screw's tool against the part",
+        "check = check_configuration(points[config], table_z, part, screws, SGB10_MODULE)  # modules and tools at a table height",
+        "```",
+        "",
         "## Per plan",
         "",
     ]
@@ -245,6 +258,15 @@ def main(argv: list[str] | None = None) -> int:
     ]
     for r in results:
         lines += screw_table(r)
+    if args.bench is not None:
+        spec = importlib.util.spec_from_file_location("access_cases", REPO / "benchmarks" / "access_cases.py")
+        assert spec is not None and spec.loader is not None
+        bench = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bench)
+        lines += ["## What the checks cost", "",
+                  "From `python benchmarks/access_cases.py` (its docstring says what each row measures; the shared machine's",
+                  "times vary by up to 2x between runs, and a search stopped by its time limit overshoots it by a varying amount).",
+                  "", bench.table(json.loads(args.bench.read_text())), ""]
     (REPO / "docs" / "access.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("wrote docs/access.md")
     return 0

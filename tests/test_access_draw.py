@@ -36,3 +36,20 @@ def test_colliding_pieces_and_blocked_tools_are_red() -> None:
     assert len(ax.patches) == 3  # two bases and the table
     plt.close(fig)
     plt.close(fig_access_3d(part.vertices, part.faces, solids, "test"))
+
+
+def test_the_plan_json_fields_are_strict_json() -> None:
+    """No NaN or infinity reaches plan.json: 'nothing there' is null."""
+    import json
+
+    from vacfix.access import AccessSettings, candidate_filters
+
+    part = trimesh.creation.box(extents=[100, 60, 6], transform=trimesh.transformations.translation_matrix([0, 0, 23]))
+    screws = [Screw("top", np.array([0.0, 0.0, 26.0]), np.array([0, 0, -1.0])), Screw("in", np.array([0.0, 0.0, 23.0]), np.array([0, 0, -1.0]))]
+    check = check_configuration(np.array([[-30.0, 0.0, 20.0], [30.0, 0.0, 20.0]]), -85.0, part, screws, SGB10_MODULE)
+    acc = candidate_filters(np.array([[-30.0, 0.0, 20.0]]), part, screws, SGB10_MODULE)
+    text = json.dumps({"check": check.to_dict(), "access": acc.to_dict(), "inputs": AccessSettings().to_dict()}, allow_nan=False)
+    back = json.loads(text)
+    assert back["check"]["tool_access"][0]["clearance_mm"] is None  # nothing within the tool's length
+    assert back["check"]["tool_access"][1]["reachable"] is False
+    assert back["inputs"]["table"] == {"x0": None, "y0": None, "x1": None, "y1": None}

@@ -115,12 +115,13 @@ def plan_with_access(
     judge_normals = record.normals[idx] if cfg.profile == "paper" else seats.normals
     pts = record.points[idx]
 
+    stage.start("access_filters", "access: per-candidate checks")
     t_access = time.perf_counter()
     soup = TriangleSoup.of(part)
     inside = inside_by_parity(caster) if part.watertight else None
     access = candidate_filters(pts, soup, screw_list, module, settings.table, settings.tool, inside=inside)
     access_s = time.perf_counter() - t_access
-    stage.times["access_filters"] = access_s
+    stage.stop()
 
     usable = np.ones(idx.size, dtype=bool)
     stroke = cup_model.stroke_mm
