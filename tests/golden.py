@@ -1,4 +1,9 @@
-"""What the golden regression file records for each shared mesh (shared by the test and the regenerating script)."""
+"""What the golden regression file records for the example and each shared mesh (shared by the test and the script).
+
+Both profiles' stage counts; the paper profile's best two-module configuration (its plan on
+every part, proven optimal, and the one vacfix 0.1's exact search chose); the default profile's
+best two-module configuration and, on the example, its plan (three modules, proven).
+"""
 
 from __future__ import annotations
 
@@ -7,30 +12,41 @@ from typing import Any
 
 import yaml
 
-from vacfix.config import Config
-from vacfix.plan import plan
+import vacfix
+from vacfix.candidates import find_candidates
+from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
+from vacfix.inputs.cups import CupModel
+from vacfix.inputs.mesh import load_mesh
+from vacfix.pipeline import plan, profile_config
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
 GOLDEN = REPO / "tests" / "data" / "golden_cases.json"
-SETTINGS = {"search_budget": 200_000, "area_shortlist": 10}
+CUP = CupModel(name="sgb10", radius_mm=8.7, f_max_n=5.7, stiffness_normal_n_mm=30.0, stiffness_tangential_n_mm=15.0)
 
 
 def cases() -> list[dict[str, Any]]:
+    out = [{"name": "example", "file": str(CASING_MESH), "screws": str(CASING_SCREWS), "units": "mm", "up": "+Z", "mass_kg": CASING_MASS_KG}]
     path = MESHES / "cases.yaml"
-    return yaml.safe_load(path.read_text())["cases"] if path.exists() else []
+    if path.exists():
+        for c in yaml.safe_load(path.read_text())["cases"]:
+            out.append({**c, "file": str(MESHES / c["file"]), "screws": str(MESHES / c["screws"])})
+    return out
 
 
 def summarize(case: dict[str, Any]) -> dict[str, Any]:
-    result = plan(
-        MESHES / case["file"], MESHES / case["screws"], units=case["units"], up=case["up"], mass_kg=case["mass_kg"],
-        config=Config(area_shortlist=SETTINGS["area_shortlist"]), search_budget=SETTINGS["search_budget"],
-    )
-    chosen = result.chosen
-    return {
-        "counts": result.record.counts(),
-        "chosen_n": result.chosen_n,
-        "holds_all": result.holds_all,
-        "points": chosen.points.round(4).tolist() if chosen is not None else None,
-        "by_n": {str(n): (c.points.round(4).tolist() if c is not None else None) for n, c in result.by_n.items()},
-    }
+    part = load_mesh(case["file"], units=case["units"], up=case["up"], mass_kg=case["mass_kg"])
+    out: dict[str, Any] = {}
+    for profile in ("default", "paper"):
+        cfg = profile_config(vacfix.Config(profile=profile))
+        out[f"counts_{profile}"] = find_candidates(part, cfg, CUP).counts()
+        two = plan(part, case["screws"], cup=CUP, config=vacfix.Config(profile=profile, n_min=2, n_max=2, time_limit_s=0))
+        c = two.by_n[2]
+        out[f"best2_{profile}"] = {"record_index": c.record_index.tolist(), "worst_n": round(c.worst_threshold, 4) if c.worst_threshold < 1e30 else None,
+                                   "holds": c.holds_all} if c is not None else None
+    if case["name"] == "example":
+        full = plan(part, case["screws"], cup=CUP, config=vacfix.Config(time_limit_s=0))
+        c = full.chosen
+        out["plan_default"] = {"n": full.chosen_n, "record_index": c.record_index.tolist(), "worst_n": round(c.worst_threshold, 4),
+                               "holds": full.holds_all} if c is not None else None
+    return out

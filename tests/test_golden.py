@@ -1,13 +1,13 @@
-"""Regression: stage counts and chosen configurations of every shared mesh (golden file).
+"""Regression: stage counts and chosen configurations (golden file, regenerated only by scripts/regen_golden.py).
 
-The golden values are regenerated only by ``python scripts/regen_golden.py``.
+The paper profile's two-module optimum must also be the configuration vacfix 0.1's exact search chose
+(``paper_v01`` in the golden file, recorded from that version with ``knn_ties="index"``).
 """
 
 from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from golden import GOLDEN, cases, summarize
@@ -15,16 +15,22 @@ from golden import GOLDEN, cases, summarize
 CASES = cases()
 
 
-@pytest.mark.skipif(not CASES, reason="../shared/meshes is not beside the repository")
 @pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
 def test_case_matches_golden(case):
     golden = json.loads(GOLDEN.read_text())["cases"][case["name"]]
     got = summarize(case)
-    assert got["counts"] == golden["counts"]
-    assert got["chosen_n"] == golden["chosen_n"]
-    assert got["holds_all"] == golden["holds_all"]
-    for n, pts in golden["by_n"].items():
-        if pts is None:
-            assert got["by_n"][n] is None
-        else:
-            np.testing.assert_allclose(got["by_n"][n], pts, atol=1e-3)
+    for profile in ("default", "paper"):
+        assert got[f"counts_{profile}"] == golden[f"counts_{profile}"]
+        want = golden[f"best2_{profile}"]
+        have = got[f"best2_{profile}"]
+        assert (want is None) == (have is None)
+        if want is not None:
+            assert have["record_index"] == want["record_index"]
+            assert have["holds"] == want["holds"]
+            assert have["worst_n"] == pytest.approx(want["worst_n"], rel=1e-6) if want["worst_n"] is not None else have["worst_n"] is None
+    if "plan_default" in golden:
+        assert got["plan_default"] == golden["plan_default"]
+    v01 = golden.get("paper_v01")
+    if v01 is not None:
+        assert got["best2_paper"]["record_index"] == v01["2"]
+        assert got["counts_paper"] == v01["counts"]
