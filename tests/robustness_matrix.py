@@ -153,9 +153,26 @@ def _copy_demo(tmp: Path, name: str = "demo") -> Path:
     return dest
 
 
-def _damaged(mutate: Callable[[dict], None]) -> Callable[[Path], list[str]]:
+def _damaged(mutate: Callable[[dict], None], stages: Callable[[dict], None] | None = None) -> Callable[[Path], list[str]]:
+    """A copy of the demo's plan.json (and stages.npz) with one thing broken."""
+
     def build(tmp: Path) -> list[str]:
+        import hashlib
+
+        import numpy as np
+
         data = json.loads((demo_folder() / "plan.json").read_text())
+        record = data["stages"]["record"]["file"]
+        if stages is None:
+            shutil.copy2(demo_folder() / record, tmp / record)
+        else:  # a damaged stage record whose hash is made to match, so only its shape is wrong
+            with np.load(demo_folder() / record) as z:
+                arrays = {k: z[k] for k in z.files}
+            stages(arrays)
+            buf = io.BytesIO()
+            np.savez(buf, **arrays)
+            (tmp / record).write_bytes(buf.getvalue())
+            data["stages"]["record"]["sha256"] = hashlib.sha256(buf.getvalue()).hexdigest()
         mutate(data)
         (tmp / "plan.json").write_text(json.dumps(data))
         return ["report", str(tmp / "plan.json"), "--out", str(tmp / "out")]
@@ -322,6 +339,7 @@ def report_copied_plan(tmp: Path) -> list[str]:
     dl = tmp / "Downloads"
     dl.mkdir()
     shutil.copy2(demo_folder() / "plan.json", dl / "plan.json")
+    shutil.copy2(demo_folder() / "stages.npz", dl / "stages.npz")
     (dl / "invoice.pdf").write_bytes(b"%PDF-1.4")
     (dl / "holiday").mkdir()
     (dl / "holiday" / "a.jpg").write_bytes(b"jpg")
@@ -458,6 +476,7 @@ def scene_exists(tmp: Path) -> list[str]:
     dl = tmp / "Downloads"
     dl.mkdir()
     shutil.copy2(demo_folder() / "plan.json", dl / "plan.json")
+    shutil.copy2(demo_folder() / "stages.npz", dl / "stages.npz")
     (dl / "scene.xml").write_text("<mine/>")
     return ["export-mjcf", str(dl / "plan.json")]
 
@@ -480,11 +499,18 @@ def _set(value: object, *keys: str) -> Callable[[dict], None]:
     return mutate
 
 
-def _short_record(d: dict) -> None:
-    d["record"]["x"] = d["record"]["x"][:-5]
+def _short_record(arrays: dict) -> None:
+    arrays["points"] = arrays["points"][:-5]
 
 
-LEAD = "the plan.json reader's schema and length checks (src/vacfix/io/plan_file.py, the lead's)"
+def _nothing(d: dict) -> None:
+    pass
+
+
+def plan_without_stages(tmp: Path) -> list[str]:
+    argv = _damaged(_nothing)(tmp)
+    (tmp / "stages.npz").unlink()
+    return argv
 
 ROWS: list[Row] = [
     # the mesh file
@@ -624,13 +650,15 @@ ROWS: list[Row] = [
     Row("a JSON file that is not a plan", not_a_plan, (2,), r"not a vacfix plan", "says so; exit 2"),
     Row("report: a folder without plan.json", plan_folder_without_plan, (2,), r"holds no plan.json", "says so; exit 2"),
     Row("report: plan.json is a named pipe", fifo_plan, (2,), r"named pipe", "refuses before opening it; exit 2", hang=True),
-    Row("report: plan.json without inputs.mesh", _damaged(_del("inputs", "mesh")), (2,), r"inputs\.mesh", "names the missing field; exit 2", xfail=LEAD),
-    Row("report: plan.json without the mesh's sha256", _damaged(_del("inputs", "mesh", "sha256")), (2,), r"sha256", "names the missing field; exit 2", xfail=LEAD),
-    Row("report: plan.json whose inputs is a list", _damaged(_set([], "inputs")), (2,), r"inputs", "names the field; exit 2", xfail=LEAD),
-    Row("report: plan.json with a 2x2 transform", _damaged(_set([[1, 0], [0, 1]], "inputs", "mesh", "transform")), (2,), r"transform", "names the field; exit 2", xfail=LEAD),
-    Row("report: plan.json with a null configuration", _damaged(_set(None, "inputs", "config")), (2,), r"config", "names the field; exit 2", xfail=LEAD),
-    Row("report: plan.json with a short stage record", _damaged(_short_record), (2,), r"record", "names the column whose length is off; exit 2", xfail=LEAD),
-    Row("report: plan.json with screws: []", _damaged(_set([], "inputs", "screws")), (2,), r"screws", "names the field; exit 2", xfail=LEAD),
+    Row("report: plan.json without inputs.mesh", _damaged(_del("inputs", "mesh")), (2,), r"inputs\.mesh", "names the missing field; exit 2"),
+    Row("report: plan.json without the mesh's sha256", _damaged(_del("inputs", "mesh", "sha256")), (2,), r"sha256", "names the missing field; exit 2"),
+    Row("report: plan.json whose inputs is a list", _damaged(_set([], "inputs")), (2,), r"inputs", "names the field; exit 2"),
+    Row("report: plan.json with a 2x2 transform", _damaged(_set([[1, 0], [0, 1]], "inputs", "mesh", "transform")), (2,), r"transform", "names the field; exit 2"),
+    Row("report: plan.json with a null configuration", _damaged(_set(None, "inputs", "config")), (2,), r"config", "names the field; exit 2"),
+    Row("report: plan.json with a short stage record", _damaged(_nothing, _short_record), (2,), r"points has \d+ rows for \d+ points", "names the column whose length is off; exit 2"),
+    Row("report: plan.json with screws: []", _damaged(_set([], "inputs", "screws")), (2,), r"screws", "names the field; exit 2"),
+    Row("report: plan.json without its stages.npz", plan_without_stages, (2,), r"stage record '.*stages.npz' is missing",
+        "says the stage record is missing and to keep it beside plan.json; exit 2"),
     Row("report DIR keeps the folder's other entries", report_keeps_subfolders, (0,), r"",
         "redraws the report into the plan's folder and keeps photos/ and frames_screw0/; exit 0",
         after=_intact("demo/photos/rig.jpg", "demo/frames_screw0/frame_000.png", "demo/report.html")),

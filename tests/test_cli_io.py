@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -47,7 +48,7 @@ def test_a_full_disk_while_writing_is_exit_2_with_path_and_reason(tmp_path):
     proc = vacfix("demo", "--out", str(out), *QUICK, preexec_fn=limit)
     assert proc.returncode == 2, proc.stderr
     line = [ln for ln in proc.stderr.splitlines() if ln.startswith("vacfix: error")]
-    assert len(line) == 1 and f"cannot write '{out}/plan.json': the file is too large" in line[0]
+    assert len(line) == 1 and re.search(rf"cannot write '{re.escape(str(out))}/[\w.]+': the file is too large", line[0]), line
     assert "Traceback" not in proc.stderr and sorted(os.listdir(tmp_path)) == []
 
 
@@ -65,14 +66,14 @@ def test_an_os_error_outside_the_output_folder_is_exit_2(tmp_path, monkeypatch, 
 
 
 def test_a_plan_file_error_from_the_reader_is_exit_2(tmp_path, monkeypatch, capsys):
-    import vacfix.io.plan_file as plan_file
+    import vacfix.io.plan_v2 as plan_v2
 
     (tmp_path / "plan.json").write_text("{}")
 
     def damaged(path):
         raise PlanFileError(f"'{path}': inputs.mesh.transform must be a 4x4 matrix, got 2x2: re-run `vacfix plan`")
 
-    monkeypatch.setattr(plan_file, "load_plan", damaged)
+    monkeypatch.setattr(plan_v2, "read_plan", damaged)
     assert main(["report", str(tmp_path / "plan.json"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "inputs.mesh.transform must be a 4x4 matrix" in err

@@ -67,22 +67,22 @@ def test_interrupted_run_keeps_previous_folder_and_no_litter(tmp_path, sig):
 
 
 def test_interrupt_during_the_long_search_is_prompt(tmp_path):
-    # The full 3-module search on the example runs for seconds in compiled code; it walks in
-    # batches, so it reports progress and an interrupt takes effect at the next batch.
+    # The 3-module search on the example runs for seconds in compiled code; it expands in steps and
+    # reports progress about every second, so an interrupt takes effect at the next step.
     out = tmp_path / "demo"
-    proc = spawn("demo", "--out", str(out), "--model", "point", "--no-report")
+    proc = spawn("demo", "--out", str(out), "--no-report", "--nmin", "3", "--time-limit", "0")
     assert proc.stderr is not None
     seen = []
     for line in proc.stderr:
         seen.append(line)
-        if "of the pairs walked" in line:
+        if "configurations scored" in line:
             break
-    assert any("of the pairs walked" in ln for ln in seen), "".join(seen)
+    assert any("configurations scored" in ln for ln in seen), "".join(seen)
     proc.send_signal(signal.SIGINT)
     _, rest = proc.communicate(timeout=120)
     assert proc.returncode == 130, rest
     assert "interrupted; nothing was written" in rest and "Traceback" not in rest
-    assert "of the pairs walked" not in rest  # stopped at the next batch, not at the end of the walk
+    assert "configurations scored" not in rest  # stopped at the next step, not at the end of the search
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
 
 

@@ -66,7 +66,7 @@ def test_robustness_doc_lists_every_row():
 
 
 def test_unexpected_error_exits_3_with_traceback_file(tmp_path, capsys, monkeypatch):
-    plan_module = importlib.import_module("vacfix.plan")
+    plan_module = importlib.import_module("vacfix.pipeline")
 
     def boom(*a, **k):
         raise RuntimeError("simulated bug")
@@ -85,13 +85,22 @@ def _plan_bytes(tmp: Path, env_extra: dict[str, str], name: str, extra: list[str
     out = tmp / name
     env = dict(os.environ, **env_extra)
     proc = subprocess.run(
-        [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--quiet", "--no-report", "--search-budget", "200000", *(extra or [])],
+        [sys.executable, "-m", "vacfix", "demo", "--out", str(out), "--quiet", "--no-report", "--nmax", "2", "--time-limit", "0", *(extra or [])],
         env=env, capture_output=True, text=True,
     )
     assert proc.returncode in (0, 1), proc.stderr
     data = json.loads((out / "plan.json").read_text())
     data["created_utc"] = ""
-    return json.dumps(data)
+    return json.dumps(_without_times(data)) + (out / "table1.csv").read_text()
+
+
+def _without_times(x):
+    """The plan without its wall-clock times (they are timestamps, not results)."""
+    if isinstance(x, dict):
+        return {k: _without_times(v) for k, v in x.items() if not (k.endswith("time_s") or k == "timings_s")}
+    if isinstance(x, list):
+        return [_without_times(v) for v in x]
+    return x
 
 
 def test_same_plan_across_hash_seeds_and_thread_counts(tmp_path):

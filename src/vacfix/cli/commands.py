@@ -123,7 +123,7 @@ def cmd_candidates(args: argparse.Namespace) -> int:
             data["config"] = cfg.to_dict()
             write_json(tmp / "candidates.json", data)
             write_stage_ply(tmp / "stages.ply", record)
-    from vacfix.cli.summary import stage_table
+    from vacfix.report.summary import stage_table
 
     con.out(f"{part.source}: {len(part.mesh.faces):,} faces, mass {part.mass_kg:.3f} kg ({part.mass_source}), "
             f"COM ({', '.join(f'{v:.1f}' for v in part.com)}) mm ({part.com_source})")
@@ -136,7 +136,7 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     from vacfix.cli.sizes import check_sizes
 
     con = Console(args.quiet)
-    cfg = plan_config_from_args(args)
+    cfg = plan_config_from_args(args, con.warn)
     mesh = mesh_path if mesh_path is not None else args.mesh
     if not args.screws:
         raise UsageError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
@@ -145,33 +145,53 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con, budget=args.search_budget)
-        from vacfix.plan import plan as make_plan
+        from vacfix.pipeline import plan as make_plan
 
         result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, progress=con.progress,
                            **search_kwargs(args, make_plan, con.warn))
         with out.stage() as tmp:
-            write_plan_outputs(tmp, result, args.no_report, con)
-    from vacfix.cli.summary import summary
+            written = write_plan_outputs(tmp, result, args.no_report, con)
+    from vacfix.report.summary import plan_summary
 
     for w in result.warnings[len(part.warnings):]:
         con.warn(w)
-    con.out(summary(result, args.out, args.no_report))
+    con.out(plan_summary(result, args.out, written))
     return 0 if result.holds_all else 1
 
 
-def write_plan_outputs(folder: Path, result: Any, no_report: bool, con: Console) -> None:
-    """plan.json, Table I, stages.ply and (unless no_report) the figures, cell sheet and report.html."""
+def write_plan_outputs(folder: Path, result: Any, no_report: bool, con: Console) -> list[str]:
+    """plan.json and stages.npz, Table I, stages.ply and (unless no_report) the figures, cell sheet and
+    report.html, all drawn from the plan.json just written, as ``vacfix report`` draws them."""
     import numpy as np
 
-    from vacfix.io.plan_file import write_plan_folder
+    from vacfix.io.plan_v2 import read_plan, write_plan_files
+    from vacfix.io.stages import write_stage_ply
 
     con.progress("writing plan.json and Table I")
-    data = write_plan_folder(folder, result)
+    write_plan_files(folder, result)
+    pf = read_plan(folder / "plan.json")
+    write_table1(folder, pf)
+    write_stage_ply(folder / "stages.ply", result.record)
+    written = ["plan.json", pf.record_file, "table1.csv/.md/.tex", "stages.ply"]
     if not no_report:
         from vacfix.report import write_report_files
 
         con.progress("drawing the figures, the cell sheet and report.html")
-        write_report_files(data, folder, np.asarray(result.part.mesh.vertices), np.asarray(result.part.mesh.faces))
+        write_report_files(pf, folder, np.asarray(result.part.mesh.vertices), np.asarray(result.part.mesh.faces))
+        written += ["figures", "cell_sheet.pdf", "report.html"]
+    return written
+
+
+def write_table1(folder: Path, pf: Any) -> None:
+    """table1.csv, table1.md and table1.tex (the point model's forces, the paper's Table I)."""
+    from vacfix.report.data import table1_data
+    from vacfix.report.tables import table1_csv, table1_latex, table1_markdown
+
+    ids, rows, blocks = table1_data(pf)
+    press, f_max = float(pf.config.press_n), float(pf.cup.f_max_n)
+    (folder / "table1.csv").write_text(table1_csv(ids, rows, blocks), encoding="utf-8")
+    (folder / "table1.md").write_text(table1_markdown(ids, rows, blocks, press, f_max), encoding="utf-8")
+    (folder / "table1.tex").write_text(table1_latex(ids, rows, blocks, press), encoding="utf-8")
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -195,29 +215,35 @@ def plan_file_of(arg: str) -> Path:
                          missing=f"plan file '{p}' not found: run `vacfix plan` first, or check the path")
 
 
-def read_plan(args: argparse.Namespace) -> tuple[Path, dict[str, Any]]:
-    """The plan file and its checked contents (PlanFileError names the damage)."""
+def read_plan(args: argparse.Namespace) -> tuple[Path, Any]:
+    """The plan file and the typed, checked plan (PlanFileError names the damaged field)."""
     plan_file = plan_file_of(args.plan)
     if getattr(args, "mesh", None):
         check_regular(args.mesh, "mesh file", "--mesh", PlanFileError)
-    from vacfix.io.plan_file import load_plan  # imports the planner: after the cheap checks
+    from vacfix.io.plan_v2 import read_plan as read  # imports the planner: after the cheap checks
 
-    return plan_file, load_plan(plan_file)
+    pf = read(plan_file)
+    pf.load_record()  # stages.npz checked too (present, the plan's, the right lengths) before any work
+    return plan_file, pf
 
 
-def plan_mesh(data: dict[str, Any], args: argparse.Namespace) -> Any:
+def plan_mesh(pf: Any, args: argparse.Namespace) -> Any:
     from vacfix.report import load_plan_mesh
 
     check_interrupted()
-    return load_plan_mesh(data, args.mesh)
+    return load_plan_mesh(pf, args.mesh)
 
 
-def plan_inputs(args: argparse.Namespace, plan_file: Path, data: dict[str, Any]) -> list[Path]:
+def copy_plan(pf: Any, folder: Path) -> None:
+    """plan.json and its stage record, into a new output folder."""
+    shutil.copy2(pf.path, folder / "plan.json")
+    shutil.copy2(pf.path.parent / pf.record_file, folder / pf.record_file)
+
+
+def plan_inputs(args: argparse.Namespace, plan_file: Path, pf: Any) -> list[Path]:
     """The files a command on a plan reads: no output folder may hold them."""
-    paths = [plan_file]
-    mesh = data.get("inputs", {}).get("mesh") if isinstance(data.get("inputs"), dict) else None
-    source = mesh.get("source") if isinstance(mesh, dict) else None
-    for p in (args.mesh, source):
+    paths = [plan_file, plan_file.parent / pf.record_file]
+    for p in (args.mesh, pf.mesh.source):
         if isinstance(p, str) and p:
             paths.append(Path(p))
     return paths
@@ -244,31 +270,31 @@ def _sim_data(folder: Path, con: Console) -> Any:
 
 def cmd_report(args: argparse.Namespace) -> int:
     con = Console(args.quiet)
-    plan_file, data = read_plan(args)
+    plan_file, pf = read_plan(args)
     out_dir, same = target_of(args, plan_file)
-    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, data), mode="update" if same else "replace") as out:
-        vertices, faces = plan_mesh(data, args)
+    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, pf), mode="update" if same else "replace") as out:
+        vertices, faces = plan_mesh(pf, args)
         sim = _sim_data(plan_file.parent, con)
         from vacfix.report import write_report_files
 
         with out.stage() as tmp:
             if not same:
-                shutil.copy2(plan_file, tmp / "plan.json")
+                copy_plan(pf, tmp)
+                write_table1(tmp, pf)
             con.progress("drawing the figures, the cell sheet and report.html")
-            paths = write_report_files(data, tmp, vertices, faces, sim)
+            paths = write_report_files(pf, tmp, vertices, faces, sim)
     con.out(f"wrote {len(paths)} files into {out_dir} (report.html, figures, cell sheet)")
     return 0
 
 
-def screw_of(data: dict[str, Any], wanted: str | None) -> dict[str, Any] | None:
+def screw_of(pf: Any, wanted: str | None) -> Any:
     """The plan's screw with id ``wanted`` (None: none asked for); a typo names the nearest id."""
     if wanted is None:
         return None
-    screws = data["inputs"]["screws"]
-    for s in screws:
-        if str(s["id"]) == wanted:
-            return dict(s)
-    ids = [str(s["id"]) for s in screws]
+    for s in pf.screws:
+        if str(s.id) == wanted:
+            return s
+    ids = [str(s.id) for s in pf.screws]
     raise UsageError(f"--screw {wanted!r} is not a screw of this plan{did_you_mean(wanted, ids)}: its screws are "
                      f"{', '.join(ids[:12])}{' ...' if len(ids) > 12 else ''}")
 
@@ -277,23 +303,23 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from vacfix.cli.simulate import run_simulation
 
     con = Console(args.quiet)
-    plan_file, data = read_plan(args)
-    screw = screw_of(data, args.screw)
+    plan_file, pf = read_plan(args)
+    screw = screw_of(pf, args.screw)
     from vacfix.sim.scene import require_mujoco
 
     require_mujoco()
     out_dir, same = target_of(args, plan_file)
-    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, data), mode="update" if same else "replace") as out:
-        mesh = plan_mesh(data, args)
-        text = run_simulation(args, con, data, plan_file, mesh, screw, out, copy_plan=not same)
+    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, pf), mode="update" if same else "replace") as out:
+        mesh = plan_mesh(pf, args)
+        text = run_simulation(args, con, pf, mesh, screw, out, copy=not same)
     con.out(text)
     con.out(f"wrote {out_dir / 'sim.json'} and sim.md")
     return 0
 
 
-def configuration_n(data: dict[str, Any], n: int | None) -> int | None:
+def configuration_n(pf: Any, n: int | None) -> int | None:
     """--n checked against the plan's configurations."""
-    have = sorted(int(k) for k, v in data.get("configurations", {}).items() if v is not None)
+    have = sorted(int(k) for k, v in pf.configurations.items() if v is not None)
     if n is not None and n not in have:
         raise UsageError(f"--n {n}: this plan has no {n}-module configuration; it has "
                          f"{', '.join(map(str, have)) or 'none'}: pass one of those, or leave --n out")
@@ -302,8 +328,8 @@ def configuration_n(data: dict[str, Any], n: int | None) -> int | None:
 
 def cmd_export_mjcf(args: argparse.Namespace) -> int:
     con = Console(args.quiet)
-    plan_file, data = read_plan(args)
-    n = configuration_n(data, args.n)
+    plan_file, pf = read_plan(args)
+    n = configuration_n(pf, args.n)
     out = Path(args.out) if args.out else plan_file.parent / "scene.xml"
     folder = out.parent
     if not folder.is_dir():
@@ -316,14 +342,14 @@ def cmd_export_mjcf(args: argparse.Namespace) -> int:
         taken = [p.name for p in (out, folder / mesh_name) if os.path.lexists(p)]
         if taken:
             raise OutputError(f"'{folder}' already holds {', '.join(taken)}: pass --force to overwrite, or choose another --out")
-    mesh = plan_mesh(data, args)
+    mesh = plan_mesh(pf, args)
     from vacfix.cli.simulate import write_scene
 
     if owned:
         with OutputDir(folder, mode="update", inputs=[plan_file]) as od, od.stage() as tmp:
-            loads = write_scene(data, n, mesh, tmp / out.name, mesh_name)
+            loads = write_scene(pf, n, mesh, tmp / out.name, mesh_name)
     else:
-        loads = _write_beside(folder, out.name, lambda tmp: write_scene(data, n, mesh, tmp / out.name, mesh_name), [out.name, mesh_name])
+        loads = _write_beside(folder, out.name, lambda tmp: write_scene(pf, n, mesh, tmp / out.name, mesh_name), [out.name, mesh_name])
     con.out(f"wrote {out} and {mesh_name}" + ("" if loads else " (MuJoCo is not installed: pip install 'vacfix[sim]' to run it)")
             + f"; view it with: python -m mujoco.viewer --mjcf={out}")
     return 0

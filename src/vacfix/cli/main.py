@@ -41,9 +41,9 @@ _IO_ERRNOS = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is
               errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied", errno.EPERM: "permission denied"}
 
 
-def __getattr__(name: str) -> Any:  # the texts moved to vacfix.cli.summary (imported on use: it needs numpy)
-    if name in ("summary", "sim_markdown", "stage_table", "format_table"):
-        from vacfix.cli import summary
+def __getattr__(name: str) -> Any:  # the texts moved to vacfix.report.summary (imported on use: it needs numpy)
+    if name in ("plan_summary", "sim_markdown", "stage_table", "format_table"):
+        from vacfix.report import summary
 
         return getattr(summary, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -182,13 +182,13 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("plan (paper defaults in brackets)")
     g.add_argument("--press", type=number("--press", 0, 1e5, unit="N", fix=f"the screwdriver's press force, e.g. {d.press_n:g}"),
                    default=d.press_n, metavar="N", help=f"required press force [{d.press_n}]")
-    g.add_argument("--profile", choices=["default", "paper"], default=d.profile,
+    g.add_argument("--profile", choices=["default", "paper"], default=None,
                    help="default: the physical judge (compliance model); paper: the paper's method [default]")
     g.add_argument("--time-limit", type=number("--time-limit", 0, 1e6, unit="s", fix="seconds, 0 = search to proof"),
                    default=d.time_limit_s, metavar="SECONDS",
                    help=f"search time limit; 0 runs the search to proof [{d.time_limit_s:g}]")
     g.add_argument("--model", choices=["area", "point"], default=None,
-                   help="statics model that chooses the plan: area (ring contacts, friction, vacuum preload; LP) or point (the paper's) [area]")
+                   help="replaced by --profile: point means --profile paper, area --profile default")
     g.add_argument("--mu", type=number("--mu", 0, 10, fix=f"a friction coefficient, e.g. {d.mu:g}"), default=d.mu,
                    help=f"friction coefficient for the area model [{d.mu}]")
     g.add_argument("--nmin", type=number("--nmin", 1, 4, integer=True), default=d.n_min, help=f"fewest modules [{d.n_min}]")
@@ -269,8 +269,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan.json, or the folder that holds it")
     p.add_argument("--screw", metavar="ID", help="only this screw")
     p.add_argument("--mesh", metavar="FILE", help="the mesh, if it has moved since the plan was made")
-    p.add_argument("--tol-mm", type=number("--tol-mm", 0, 1000, lo_open=True, unit="mm"), default=1.0, help="displacement tolerance [1 mm]")
-    p.add_argument("--tol-deg", type=number("--tol-deg", 0, 180, lo_open=True, unit="degrees"), default=1.0, help="tilt tolerance [1 deg]")
+    p.add_argument("--tol-mm", type=number("--tol-mm", 0, 1000, lo_open=True, unit="mm"), default=None,
+                   help="displacement tolerance [the plan's, 1 mm]")
+    p.add_argument("--tol-deg", type=number("--tol-deg", 0, 180, lo_open=True, unit="degrees"), default=None,
+                   help="tilt tolerance [the plan's, 1 deg]")
     p.add_argument("--experiments", action="store_true", help="also simulate the paper's repeatability study and the rigid-clamp comparison")
     p.add_argument("--video", action="store_true", help="render frames of one screw's ramp (--screw, default the first) where OpenGL is available")
     p.add_argument("--cycles", type=number("--cycles", 1, 10_000, integer=True), default=10, help="press-and-turn cycles per screw [10]")
@@ -390,11 +392,15 @@ def config_from_args(args: argparse.Namespace, **overrides: Any) -> Config:
         raise UsageError(flagify(str(exc))) from None
 
 
-def plan_config_from_args(args: argparse.Namespace) -> Config:
-    """The Config of ``vacfix plan``/``demo``."""
-    extra: dict[str, Any] = {}
-    if args.model is not None:  # --model is on its way out; only passed when given
-        extra["model"] = args.model
+def plan_config_from_args(args: argparse.Namespace, warn: Callable[[str], None] | None = None) -> Config:
+    """The Config of ``vacfix plan``/``demo`` (``--model``, on its way out, picks the profile when --profile is not given)."""
+    profile = args.profile
+    if args.model is not None:
+        implied = "paper" if args.model == "point" else "default"
+        if profile is None:
+            profile = implied
+        if warn is not None:
+            warn(f"--model is replaced by --profile: --model {args.model} is --profile {implied}")
     return config_from_args(
         args,
         press_n=args.press,
@@ -407,9 +413,8 @@ def plan_config_from_args(args: argparse.Namespace) -> Config:
         hull=args.hull,
         sweep_step_n=args.sweep_step,
         table_z_mm=args.table_z,
-        profile=args.profile,
+        profile=profile or "default",
         time_limit_s=float(args.time_limit),
-        **extra,
     )
 
 

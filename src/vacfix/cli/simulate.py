@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -17,69 +16,83 @@ from vacfix.errors import ConfigError
 from vacfix.io.outdir import OutputDir
 
 
-def run_simulation(args: argparse.Namespace, con: Console, data: dict[str, Any], plan_file: Path, mesh: Any,
-                   screw: dict[str, Any] | None, out: OutputDir, copy_plan: bool) -> str:
-    """Simulate, then write sim.json, sim.md (frames, report.html) in one commit; return the Markdown."""
-    from vacfix.cli.summary import sim_markdown
-    from vacfix.sim.scene import SimParams, experiments, simulate_plan
+def sim_params(args: argparse.Namespace, pf: Any) -> Any:
+    """The plan's friction and the judge's tolerances, --tol-mm/--tol-deg where given."""
+    from dataclasses import replace
 
-    params = SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5)), tol_mm=args.tol_mm, tol_deg=args.tol_deg)
+    from vacfix.sim import default_params
+
+    p = default_params(pf)
+    return replace(p, tol_mm=args.tol_mm if args.tol_mm is not None else p.tol_mm,
+                   tol_deg=args.tol_deg if args.tol_deg is not None else p.tol_deg)
+
+
+def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, screw: Any, out: OutputDir, copy: bool) -> str:
+    """Simulate, then write sim.json, sim.md (frames, report.html) in one commit; return the Markdown."""
+    from vacfix.cli.commands import copy_plan, write_table1
+    from vacfix.report.summary import sim_markdown
+    from vacfix.sim import experiments, simulate_plan
+
+    params = sim_params(args, pf)
     con.progress("simulating every screw of every configuration in MuJoCo")
     t0 = time.perf_counter()
-    result = simulate_plan(data, params, [str(screw["id"])] if screw else None, mesh)
+    result = simulate_plan(pf, params, [str(screw.id)] if screw is not None else None, mesh)
     result["run_time_s"] = round(time.perf_counter() - t0, 2)
     result["note"] = "simulated in MuJoCo (a physics engine), not hardware measurements"
     exp = None
     if args.experiments:
         con.progress(f"repeatability: {args.cycles} press-and-turn cycles per screw at 18 and 25 N, balloons vs a two-jaw clamp")
         t1 = time.perf_counter()
-        exp = experiments(data, mesh, cycles=args.cycles, sigma_mm=args.sigma, torque_nmm=args.torque,
+        exp = experiments(pf, mesh, cycles=args.cycles, sigma_mm=args.sigma, torque_nmm=args.torque,
                           clamp_force=args.clamp_force, seed=args.seed, params=params)
         exp["run_time_s"] = round(time.perf_counter() - t1, 2)
     text = sim_markdown(result, exp)
     sim = {"simulation": result, "experiments": exp}
     with out.stage() as tmp:
-        if copy_plan:
-            shutil.copy2(plan_file, tmp / "plan.json")
+        if copy:
+            copy_plan(pf, tmp)
+            write_table1(tmp, pf)
         (tmp / "sim.json").write_text(json.dumps(sim, indent=1) + "\n", encoding="utf-8")
         (tmp / "sim.md").write_text(text, encoding="utf-8")
         if args.video:
-            _frames(data, mesh, params, screw or dict(data["inputs"]["screws"][0]), tmp, con)
-        if (plan_file.parent / "report.html").exists():
+            _frames(pf, mesh, params, screw if screw is not None else pf.screws[0], tmp, con)
+        if (pf.path.parent / "report.html").exists():
             from vacfix.report import write_report_files
 
             con.progress("adding the MuJoCo check to report.html")
-            write_report_files(data, tmp, mesh[0], mesh[1], sim)
-    return text
+            write_report_files(pf, tmp, mesh[0], mesh[1], sim)
+    return str(text)
 
 
-def _frames(data: dict[str, Any], mesh: Any, params: Any, screw: dict[str, Any], folder: Path, con: Console) -> None:
+def _frames(pf: Any, mesh: Any, params: Any, screw: Any, folder: Path, con: Console) -> None:
     import trimesh
 
     from vacfix.cli.commands import safe_name
-    from vacfix.sim.scene import Simulator, render_frames, scene_from_plan
+    from vacfix.sim import Simulator, render_frames
+    from vacfix.sim.scene import scene_from_plan
 
     with tempfile.TemporaryDirectory(prefix="vacfix-frames-") as scratch:
         stl = Path(scratch) / "part.stl"
         trimesh.Trimesh(np.asarray(mesh[0]) * 1e-3, mesh[1], process=False).export(stl)
         try:
-            frames = render_frames(Simulator(scene_from_plan(data, None, mesh, mesh_file=str(stl)), params),
-                                   np.array(screw["position"], float), np.array(screw["axis"], float),
-                                   float(data["inputs"]["config"]["press_n"]), folder / f"frames_screw{safe_name(str(screw['id']))}")
-            con.progress(f"rendered {len(frames)} frames of screw {screw['id']}")
+            frames = render_frames(Simulator(scene_from_plan(pf, None, mesh, mesh_file=str(stl)), params),
+                                   np.asarray(screw.position, float), np.asarray(screw.axis, float),
+                                   float(pf.config.press_n), folder / f"frames_screw{safe_name(str(screw.id))}")
+            con.progress(f"rendered {len(frames)} frames of screw {screw.id}")
         except ConfigError as exc:
             con.warn(f"skipped the video: {exc}")
 
 
-def write_scene(data: dict[str, Any], n: int | None, mesh: Any, xml_path: Path, mesh_name: str) -> bool:
+def write_scene(pf: Any, n: int | None, mesh: Any, xml_path: Path, mesh_name: str) -> bool:
     """Write the MJCF scene and its mesh side by side; check it loads in MuJoCo if installed (returns whether it was)."""
     import trimesh
 
-    from vacfix.sim.scene import SimParams, require_mujoco, scene_from_plan, scene_xml
+    from vacfix.sim import default_params
+    from vacfix.sim.scene import require_mujoco, scene_from_plan, scene_xml
 
     vertices, faces = mesh
-    scene = scene_from_plan(data, n, (vertices, faces), mesh_file=mesh_name)
-    xml = scene_xml(scene, SimParams(mu=float(data["inputs"]["config"].get("mu", 0.5))))
+    scene = scene_from_plan(pf, n, (vertices, faces), mesh_file=mesh_name)
+    xml = scene_xml(scene, default_params(pf))
     trimesh.Trimesh(np.asarray(vertices) * 1e-3, faces, process=False).export(xml_path.with_name(mesh_name), file_type="stl")
     xml_path.write_text(xml, encoding="utf-8")
     try:

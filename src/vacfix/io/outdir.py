@@ -85,7 +85,7 @@ OLD_TAG = ".vacfix-old-"
 LOCK_TAG = ".vacfix-lock"
 
 VACFIX_NAMES = re.compile(
-    r"^(?:plan\.json|candidates\.json|stages\.ply|table1\.(?:csv|md|tex)|report\.html|sim\.(?:json|md)"
+    r"^(?:plan\.json|candidates\.json|stages\.ply|stages\.npz|table1\.(?:csv|md|tex)|report\.html|sim\.(?:json|md)"
     r"|scene\.xml|scene\.part\.stl|cell_sheet\.(?:pdf|png|csv)|fig_[A-Za-z0-9_.-]+\.(?:png|pdf)"
     r"|frames_screw[^/]*/|frames_screw[^/]*/frame_[0-9]+\.png)$"
 )
@@ -754,7 +754,9 @@ class OutputDir:
                 else:
                     self._replace(tmp)
             except OSError as exc:
-                raise write_error(exc, tmp, self.path, self.flag) from None
+                if exc.errno in _WRITE_ERRNOS or any(str(f or "").startswith(str(tmp)) for f in (exc.filename, exc.filename2)):
+                    raise write_error(exc, tmp, self.path, self.flag) from None
+                raise
         except BaseException:
             with _signals_blocked():
                 remove_folder(tmp)
