@@ -61,3 +61,23 @@ def test_a_budget_the_numpy_scan_cannot_hold_is_refused():
 def test_a_fine_grid_that_fits_warns_that_it_is_long(casing_part, capsys):
     check_sizes(casing_part, Config(grid_mm=0.25), SGB10, Console(True), available=1 << 50)
     assert "Steps 1-3 will take minutes" in capsys.readouterr().err
+
+
+def test_the_early_estimate_of_a_binary_stl_equals_the_posed_mesh(casing_part, tmp_path):
+    import numpy as np
+
+    from vacfix.cli.sizes import UNIT_SCALE, UP_ROWS, stl_expected_points
+    from vacfix.examples import CASING_MESH
+    from vacfix.inputs import mesh as mesh_module
+
+    assert UNIT_SCALE == mesh_module.UNIT_SCALE
+    for up, rows in UP_ROWS.items():
+        np.testing.assert_array_equal(np.array(rows, float), mesh_module.UP_ROTATIONS[up])
+    early = stl_expected_points(CASING_MESH, "mm", "+Z", None, 2.0)
+    assert early == pytest.approx(expected_points(casing_part, 2.0), rel=1e-3)
+    box = trimesh.creation.box(extents=(0.1, 0.06, 0.03))
+    box.export(tmp_path / "m.stl")
+    posed = load_mesh(tmp_path / "m.stl", units="m", up="+Y", mass_kg=1.0)
+    assert stl_expected_points(tmp_path / "m.stl", "m", "+Y", None, 2.0) == pytest.approx(expected_points(posed, 2.0), rel=1e-3)
+    (tmp_path / "a.obj").write_text("v 0 0 0\n")
+    assert stl_expected_points(tmp_path / "a.obj", "mm", "+Z", None, 2.0) is None

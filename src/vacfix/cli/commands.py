@@ -104,11 +104,12 @@ def suggest_out(mesh: str | Path | None) -> str:
 
 
 def cmd_candidates(args: argparse.Namespace) -> int:
-    from vacfix.cli.sizes import check_sizes
+    from vacfix.cli.sizes import check_sizes, check_sizes_early
 
     con = Console(args.quiet)
     cfg = config_from_args(args)
     inp = read_inputs(args, con, args.mesh)
+    check_sizes_early(args.mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(args.mesh)) as out:
         part = load_part(args, args.mesh, inp, None, con)
         check_sizes(part, cfg, inp.cup, con)
@@ -133,7 +134,7 @@ def cmd_candidates(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
-    from vacfix.cli.sizes import check_sizes
+    from vacfix.cli.sizes import check_sizes, check_sizes_early
 
     con = Console(args.quiet)
     cfg = plan_config_from_args(args, con.warn)
@@ -142,6 +143,7 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
         raise UsageError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
     inp = read_inputs(args, con, mesh)
     sweep_check(args, len(inp.screws.screws))
+    check_sizes_early(mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con, budget=args.search_budget)

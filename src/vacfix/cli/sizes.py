@@ -16,6 +16,7 @@ memory after minutes of work.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Any
 
 from vacfix.cli.console import Console
@@ -59,9 +60,54 @@ def expected_points(part: Any, grid_mm: float) -> float:
     return projected / (grid_mm * grid_mm)
 
 
+UNIT_SCALE = {"mm": 1.0, "m": 1000.0, "in": 25.4, "cm": 10.0}
+UP_ROWS = {"+Z": ((1, 0, 0), (0, 1, 0), (0, 0, 1)), "-Z": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+           "+Y": ((1, 0, 0), (0, 0, -1), (0, 1, 0)), "-Y": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+           "+X": ((0, 0, -1), (0, 1, 0), (1, 0, 0)), "-X": ((0, 0, 1), (0, 1, 0), (-1, 0, 0))}
+"""The posing of :mod:`vacfix.inputs.mesh` (posed = R @ file, scaled), repeated here so that a binary STL's
+size is judged before trimesh is imported (tests/test_cli_sizes.py checks the two agree)."""
+
+
+def stl_expected_points(path: str | Path, units: str, up: str, transform: Any, grid_mm: float) -> float | None:
+    """Expected P0 of a binary STL read straight from its bytes (about 0.1 s), or None for other files."""
+    import numpy as np
+
+    p = Path(path)
+    if p.suffix.lower() != ".stl":
+        return None
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(84)
+            if len(head) < 84 or head[:5].lower() == b"solid":
+                return None
+            n = int.from_bytes(head[80:84], "little")
+            if n <= 0 or p.stat().st_size != 84 + 50 * n:
+                return None
+            rec = np.frombuffer(fh.read(50 * n), dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
+    except (OSError, ValueError):
+        return None
+    m = np.array(UP_ROWS.get(up, UP_ROWS["+Z"]), dtype=np.float64) * UNIT_SCALE.get(units, 1.0)
+    if transform is not None:
+        m = np.asarray(transform, dtype=np.float64).reshape(4, 4)[:3, :3] @ m
+    tri = rec["v"].astype(np.float64) @ m.T
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    projected = 0.5 * float(np.nansum(np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])))
+    return projected / (grid_mm * grid_mm)
+
+
+def check_sizes_early(path: str | Path, args: Any, cfg: Any, available: int | None = None) -> None:
+    """The memory check of :func:`check_sizes` on a binary STL before the mesh is loaded (no-op for other files)."""
+    p0 = stl_expected_points(path, args.units, args.up, args.transform, cfg.grid_mm)
+    if p0 is not None:
+        _check_memory(p0, cfg, available)
+
+
 def estimate(part: Any, cfg: Any) -> tuple[float, int, int]:
     """(expected P0, bytes for the normals, bytes for the seal test)."""
-    p0 = expected_points(part, cfg.grid_mm)
+    return _estimate(expected_points(part, cfg.grid_mm), cfg)
+
+
+def _estimate(p0: float, cfg: Any) -> tuple[float, int, int]:
     k = cfg.k_neighbors * (1.3 if cfg.knn_ties == "include" else 1.0)
     rays = cfg.seal_rays + (cfg.seal_disk_rays if cfg.seal_disk else 0)
     return p0, int(p0 * k * BYTES_PER_NEIGHBOUR), int(p0 * SUPPORT_SHARE * rays * BYTES_PER_SEAL_RAY)
@@ -88,7 +134,14 @@ def check_budget(cfg: Any, budget: int | None, available: int | None = None) -> 
 def check_sizes(part: Any, cfg: Any, cup: Any, con: Console, available: int | None = None, budget: int | None = None) -> None:
     """Refuse (UsageError naming the flag) a run that would not fit in memory; warn about a long one."""
     check_budget(cfg, budget, available)
-    p0, normals, seal = estimate(part, cfg)
+    p0 = expected_points(part, cfg.grid_mm)
+    _check_memory(p0, cfg, available)
+    if p0 > MANY_POINTS:
+        con.warn(f"--grid {cfg.grid_mm:g} mm gives about {p0:,.0f} surface points: Steps 1-3 will take minutes")
+
+
+def _check_memory(p0: float, cfg: Any, available: int | None) -> None:
+    p0, normals, seal = _estimate(p0, cfg)
     avail = available if available is not None else available_memory()
     need = BASE_BYTES + max(normals, seal)
     if avail is not None and need > MEMORY_SHARE * avail:
@@ -105,5 +158,3 @@ def check_sizes(part: Any, cfg: Any, cup: Any, con: Console, available: int | No
             f"--seal-rays {cfg.seal_rays} on about {p0 * SUPPORT_SHARE:,.0f} points needs about {size_text(need)} of "
             f"memory, more than the {size_text(int(avail))} available: use --seal-rays {rays_ok} or fewer (or a coarser --grid)"
         )
-    if p0 > MANY_POINTS:
-        con.warn(f"--grid {cfg.grid_mm:g} mm gives about {p0:,.0f} surface points: Steps 1-3 will take minutes")

@@ -34,7 +34,9 @@ def _kind(mode: int) -> str:
 
 
 def size_text(n: int) -> str:
-    """A byte count for messages: 1.5 MB, 320 KB, 12 bytes."""
+    """A byte count for messages: 2.3 GB, 1.5 MB, 320 KB, 12 bytes."""
+    if n >= 1 << 30:
+        return f"{n / (1 << 30):.1f} GB"
     if n >= 1 << 20:
         return f"{n / (1 << 20):.1f} MB"
     if n >= 1 << 10:
