@@ -9,6 +9,7 @@ hold -> placement.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -18,8 +19,19 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from vacfix.access import (
+    AccessSettings,
+    CandidateAccess,
+    FixtureCheck,
+    TriangleSoup,
+    candidate_filters,
+    centred_table_z,
+    check_configuration,
+    inside_by_parity,
+)
 from vacfix.assess import assess, compliance_params
 from vacfix.candidates import find_candidates
+from vacfix.candidates.raycast import VerticalRayCaster
 from vacfix.candidates.seat import Seats, fit_seats
 from vacfix.config import Config
 from vacfix.errors import ConfigError, NoCandidates
@@ -131,6 +143,7 @@ def plan(
     mass_kg: float | None = None,
     com: Sequence[float] | NDArray[np.float64] | None = None,
     density_g_cm3: float = 1.05,
+    access: AccessSettings | None = None,
     progress: Progress | None = None,
 ) -> Plan:
     """Plan the fixture for one part: candidates, the exact search by the profile's judge, all verdicts.
@@ -141,6 +154,9 @@ def plan(
         config: parameters (defaults when None); ``config.profile`` picks the judge.
         cup: catalogue name, YAML file or :class:`~vacfix.inputs.cups.CupModel`.
         units, up, transform, mass_kg, com, density_g_cm3: see :func:`vacfix.load_mesh`.
+        access: the modules' solids, the table and the screwdriver (defaults when None). In the
+            default profile their collisions are constraints of the search; the paper profile
+            plans collision-blind, as the paper does, and reports them.
         progress: called with a message as each stage starts and during the search.
 
     Returns:
@@ -153,7 +169,8 @@ def plan(
     warnings = list(part.warnings) + _screw_warnings(part, screw_list)
 
     stage.start("candidates", "steps 1-3: candidates")
-    record = find_candidates(part, cfg, cup_model, progress=stage.say)
+    caster = VerticalRayCaster(part.mesh.vertices, part.mesh.faces)
+    record = find_candidates(part, cfg, cup_model, caster=caster, progress=stage.say)
     idx = record.candidate_index
     if idx.size == 0:
         raise NoCandidates(
@@ -166,11 +183,22 @@ def plan(
     judge_normals = record.normals[idx] if cfg.profile == "paper" else seats.normals
 
     pts = record.points[idx]
-    usable = np.ones(idx.size, dtype=bool)
+    settings = access or AccessSettings()
+    constrained = cfg.profile != "paper"
+    stage.start("access", "access: columns, bases, table and tool paths per candidate")
+    soup = TriangleSoup.of(part)
+    inside = inside_by_parity(caster) if part.watertight else None
+    acc = candidate_filters(pts, soup, screw_list, settings.module, settings.table, settings.tool, inside=inside)
+    usable = acc.keep.copy() if constrained else np.ones(idx.size, dtype=bool)
+    if constrained and not usable.any():
+        raise NoCandidates(f"{part.source}: no candidate is left where a module fits ({', '.join(f'{k} {v:,}' for k, v in acc.counts().items())}): "
+                           "check --table and the module geometry in the cup file")
     stroke = cup_model.stroke_mm
     if cfg.table_z_mm is not None:
         ext = pts[:, 2] - cfg.table_z_mm - cup_model.base_height_mm
-        usable = (ext >= -1e-9) & (ext <= cup_model.stroke_mm + 1e-9)
+        usable &= (ext >= -1e-9) & (ext <= cup_model.stroke_mm + 1e-9)
+        if constrained:
+            usable &= (acc.table_lo <= cfg.table_z_mm + 1e-9) & (cfg.table_z_mm <= acc.table_hi + 1e-9)
         stroke = math.inf
         if not usable.any():
             raise NoCandidates(
@@ -183,8 +211,11 @@ def plan(
     cells_xy = cell_of(pts[sub, :2], lo[:2], cfg.cell_side_mm)
     cells = cells_xy[:, 0] * (int(cells_xy[:, 1].max()) + 1) + cells_xy[:, 1]
     footprint = cfg.footprint_mm or cup_model.footprint_mm
+    # Square bases are kept apart by the kernel; a rectangular one by its longer pitch (conservative).
+    base_side = float(max(settings.module.base_pitch)) if constrained else 0.0
     space = SearchSpace(points=pts[sub], normals=judge_normals[sub], cells=cells.astype(np.int64), com=np.asarray(part.com, dtype=np.float64),
-                        radius=cup_model.radius_mm, hull_rule=cfg.hull, spacing=cfg.spacing, footprint=footprint, stroke=stroke)
+                        radius=cup_model.radius_mm, hull_rule=cfg.hull, spacing=cfg.spacing, footprint=footprint, stroke=stroke,
+                        base_side=base_side)
     loads = screw_loads(part.mass_kg, part.com, screw_list)
     judge = Judge("point" if cfg.profile == "paper" else "compliance", loads, compliance_params(cup_model, cfg), cup_model.f_max_n)
 
@@ -203,11 +234,38 @@ def plan(
     by_n: dict[int, Configuration | None] = {}
     for n, res in searches.items():
         by_n[n] = None if res.config is None else _configuration(res, idx, pts, judge_normals, seats, part, screw_list, loads, cup_model, cfg)
+    stage.start("access_checks", "access: the best configurations' modules and the tool paths")
+    for n, conf in by_n.items():
+        if conf is not None:
+            by_n[n] = _with_access(conf, acc, seats, cup_model, cfg, soup, screw_list, settings, inside, constrained, warnings)
     stage.stop()
     chosen_n = _choose(by_n)
     warnings += _search_warnings(searches, by_n, chosen_n, cfg, cup_model, space, judge)
+    chosen = by_n.get(chosen_n) if chosen_n is not None else None
+    if chosen is not None and chosen.access is not None:
+        warnings += [t.message for t in chosen.access.tools if not t.clear]
+        if not constrained and chosen.access.collides:
+            warnings.append("the paper profile plans collision-blind, and its plan collides (see the access section): "
+                            "the default profile avoids that")
     return Plan(part=part, screws=screw_list, cup=cup_model, config=cfg, record=record, seats=seats, by_n=by_n, searches=searches,
-                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times)
+                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=acc, access_settings=settings)
+
+
+def _with_access(conf: Configuration, acc: CandidateAccess, seats: Seats, cup: CupModel, cfg: Config, soup: TriangleSoup,
+                 screws: tuple[Screw, ...], settings: AccessSettings, inside: object, constrained: bool, warnings: list[str]) -> Configuration:
+    """The configuration at the table height its bases allow, with its fixture and tool checks."""
+    rows = conf.search.config
+    assert rows is not None
+    if constrained and cfg.table_z_mm is None:
+        tz = centred_table_z(acc.table_lo[rows], acc.table_hi[rows])
+        if not math.isfinite(tz):
+            warnings.append(f"the best {conf.n}-module configuration has no table height that clears every base under the part")
+        elif not math.isclose(tz, conf.table_z_mm):
+            conf = dataclasses.replace(conf, table_z_mm=tz, modules=_modules(conf.points, conf.normals, conf.record_index,
+                                                                             seats.flatness_mm[rows], cup, tz))
+    check: FixtureCheck = check_configuration(conf.points, conf.table_z_mm, soup, screws, settings.module, settings.table, settings.tool,
+                                              inside, acc.tools)  # type: ignore[arg-type]
+    return dataclasses.replace(conf, access=check)
 
 
 def _map_outcome(res: SearchOutcome, sub: NDArray[np.int64]) -> SearchOutcome:

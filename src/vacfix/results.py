@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,6 +133,9 @@ class Configuration:
     """(S, n) per newton of press."""
     search: SearchOutcome
     """How the search found it, and how sure it is."""
+    access: Any = None
+    """Its fixture and tool checks (:class:`vacfix.access.FixtureCheck`): modules against the part
+    and each other, bases on the table, each screw's tool path."""
 
     @property
     def holds_all(self) -> bool:
@@ -183,6 +187,10 @@ class Plan:
     """Everything the user should know."""
     timings: dict[str, float] = field(default_factory=dict)
     """Wall time of each stage (s)."""
+    access: Any = None
+    """The per-candidate access checks (:class:`vacfix.access.CandidateAccess`)."""
+    access_settings: Any = None
+    """The module solids, table and tool used (:class:`vacfix.access.AccessSettings`)."""
 
     @property
     def judge(self) -> str:

@@ -40,6 +40,8 @@ Progress = Callable[[str], None]
 
 HEAP_START = 1 << 18
 """Initial heap capacity (node tuples); it doubles when full."""
+SEED_EXPANSIONS = 20_000
+"""Work of the coarse-lattice seed search (node tuples expanded), the same on every machine."""
 
 
 @dataclass(frozen=True)
@@ -363,7 +365,8 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
         sub_problem, _ = _problem(space, judge, n, sub)
         sub_state = kernels.make_state(judge.loads.n_cases, 1 << 16)
         kernels.start(sub_problem, sub_state)
-        sub_state, _ = _run(sub_problem, sub_state, Deadline(max(0.05, min(1.0, 0.2 * deadline.left()))), None, "seed")
+        # A fixed amount of work, so that the first incumbent does not depend on the machine's speed.
+        sub_state, _ = _run(sub_problem, sub_state, Deadline(0.0), None, "seed", max_expansions=SEED_EXPANSIONS)
         if sub_state.ist[kernels.FOUND]:
             pos_of = np.empty(c, dtype=np.int64)
             pos_of[order] = np.arange(c)

@@ -128,7 +128,9 @@ class State(NamedTuple):
     heap_nodes: NDArray[np.int64]
     """(cap, 4) node tuples."""
     heap_key: NDArray[np.float64]
-    """(cap, 2) their bounds (press, margin)."""
+    """(cap, 3) their bounds (press, margin) and the order among equal press bounds: the margin
+    bound where the press bound is finite, minus the tuple's size where it is not (so that with
+    nothing to go on the search dives to small groups, and a first incumbent, instead of widening)."""
     ist: NDArray[np.int64]
     """Counters, see the field constants."""
     inc_pos: NDArray[np.int64]
@@ -160,7 +162,7 @@ class State(NamedTuple):
 def _above(k: NDArray[np.float64], a: int, b: int) -> bool:
     if k[a, 0] != k[b, 0]:
         return k[a, 0] > k[b, 0]
-    return k[a, 1] > k[b, 1]
+    return k[a, 2] > k[b, 2]
 
 
 @jit
@@ -169,14 +171,14 @@ def _swap(s: State, a: int, b: int) -> None:
         t = s.heap_nodes[a, j]
         s.heap_nodes[a, j] = s.heap_nodes[b, j]
         s.heap_nodes[b, j] = t
-    for j in range(2):
+    for j in range(3):
         x = s.heap_key[a, j]
         s.heap_key[a, j] = s.heap_key[b, j]
         s.heap_key[b, j] = x
 
 
 @jit
-def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float) -> None:
+def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float) -> None:
     """Add a tuple (the caller checked the capacity)."""
     i = s.ist[SIZE]
     s.ist[SIZE] = i + 1
@@ -184,6 +186,7 @@ def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float) -> None:
         s.heap_nodes[i, j] = nodes[j]
     s.heap_key[i, 0] = ub
     s.heap_key[i, 1] = ubm
+    s.heap_key[i, 2] = ubm if math.isfinite(ub) else -size
     while i > 0:
         parent = (i - 1) // 2
         if not _above(s.heap_key, i, parent):
@@ -638,7 +641,10 @@ def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     if not _keep(s, ub, ubm):
         s.ist[PRUNED] += 1
         return
-    push(s, nodes, ub, ubm)
+    size = 0.0
+    for a in range(p.n):
+        size += p.diam[nodes[a]]
+    push(s, nodes, ub, ubm, size)
 
 
 @jit
@@ -651,12 +657,16 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
     for _ in range(max_steps):
         if s.ist[SIZE] == 0:
             return DONE
-        if not _keep(s, s.heap_key[0, 0], s.heap_key[0, 1]):
-            s.ist[SIZE] = 0  # the best bound left cannot reach the incumbent: proven
+        if s.ist[FOUND] > 0 and quantize(s.heap_key[0, 0] + 1e-12 * (abs(s.heap_key[0, 0]) + 1.0)) < s.inc_key[0]:
+            s.ist[SIZE] = 0  # the largest press bound left cannot reach the incumbent: proven
             return DONE
         if s.ist[SIZE] + n + 1 > cap:
             return FULL
+        ub, ubm = s.heap_key[0, 0], s.heap_key[0, 1]
         _pop(s, nodes)
+        if not _keep(s, ub, ubm):
+            s.ist[PRUNED] += 1  # raised bar since it was pushed (or a tie it cannot win on the margin)
+            continue
         # Split the largest inner node; a leaf-only tuple is enumerated.
         split = -1
         for a in range(n):
@@ -728,7 +738,7 @@ def make_state(n_cases: int, capacity: int) -> State:
     """Fresh search state with a heap of the given capacity."""
     return State(
         heap_nodes=np.zeros((capacity, 4), dtype=np.int64),
-        heap_key=np.zeros((capacity, 2)),
+        heap_key=np.zeros((capacity, 3)),
         ist=np.zeros(8, dtype=np.int64),
         inc_pos=np.zeros(4, dtype=np.int64),
         inc_ids=np.zeros(4, dtype=np.int64),
@@ -747,7 +757,7 @@ def grow(state: State, capacity: int) -> State:
     """The same state with a larger heap."""
     size = int(state.ist[SIZE])
     nodes = np.zeros((capacity, 4), dtype=np.int64)
-    keys = np.zeros((capacity, 2))
+    keys = np.zeros((capacity, 3))
     nodes[:size] = state.heap_nodes[:size]
     keys[:size] = state.heap_key[:size]
     return state._replace(heap_nodes=nodes, heap_key=keys)
