@@ -108,7 +108,15 @@ def configuration_dict(c: Configuration) -> dict[str, Any]:
         "point_beta": _r(c.point_beta, 10),
         "cup_alpha": _r(c.cup_alpha, 8),
         "cup_beta": _r(c.cup_beta, 10),
+        "access": _access(c.access),
     }
+
+
+def _access(check: Any) -> Any:
+    """A fixture check as JSON (None where there is none)."""
+    if check is None:
+        return None
+    return check if isinstance(check, dict) else check.to_dict()
 
 
 def stage_arrays(plan: Plan) -> dict[str, NDArray[Any]]:
@@ -152,6 +160,7 @@ def plan_dict(plan: Plan, stages_sha256: str, created: str | None = None) -> dic
             "screws": [s.to_dict() for s in plan.screws],
             "cup": plan.cup.to_dict(),
             "config": {k: v for k, v in cfg.to_dict().items() if k != "extra"},
+            "access": plan.access_settings.to_dict() if plan.access_settings is not None else None,
         },
         "stages": {
             "counts": plan.record.counts(),
@@ -160,6 +169,7 @@ def plan_dict(plan: Plan, stages_sha256: str, created: str | None = None) -> dic
                      "nx": plan.record.grid.nx, "ny": plan.record.grid.ny},
             "record": {"file": STAGES_FILE, "sha256": stages_sha256, "n_points": plan.record.n_points,
                        "n_candidates": int(plan.record.candidate_index.size)},
+            "access": plan.access.to_dict() if plan.access is not None else None,
         },
         "judge": plan.judge,
         "configurations": {str(n): (configuration_dict(c) if c is not None else None) for n, c in plan.by_n.items()},
@@ -318,6 +328,10 @@ class PlanFile:
     proven: bool
     warnings: tuple[str, ...]
     timings: dict[str, float] = field(default_factory=dict)
+    access_settings: dict[str, Any] | None = None
+    """inputs.access: the module solids, the table and the tool (as written)."""
+    access_stage: dict[str, Any] | None = None
+    """stages.access: what the per-candidate access checks dropped, and each screw's tool path against the part."""
 
     @property
     def chosen(self) -> Configuration | None:
@@ -372,6 +386,9 @@ def _configuration(f: _Fields, key: int, screws: tuple[Screw, ...], judge: str, 
     if [v.screw.id for v in verdicts] != [x.id for x in screws]:
         raise f.fail("screws", f"must list the {s} screws of inputs.screws in order")
     config = idx.astype(np.int64)
+    access = f.data.get("access")
+    if access is not None and not isinstance(access, dict):
+        raise f.fail("access", "must be an object or null")
     return Configuration(
         n=n, record_index=config, points=f.array("points", (n, 3)), normals=f.array("normals", (n, 3)), margin=f.num("margin_mm"),
         table_z_mm=f.num("table_z_mm"), modules=tuple(mods), verdicts=verdicts,
@@ -380,6 +397,7 @@ def _configuration(f: _Fields, key: int, screws: tuple[Screw, ...], judge: str, 
         search=SearchOutcome(n=n, config=config, worst=srch.num("worst_n", none=math.inf), margin=srch.num("margin_mm"),
                              bound=srch.num("bound_n", none=math.inf), proven=srch.bool_("proven"), time_s=srch.num("time_s"),
                              counts=dict(counts)),
+        access=access,
     )
 
 
@@ -469,7 +487,15 @@ def read_plan(path: str | Path) -> PlanFile:
         record_file=rec.str_("file"), record_sha256=rec.str_("sha256"), n_points=n_points, judge=judge, configurations=configs,
         sweep=top.array("sweep_press_n", (None,)), chosen_n=chosen, holds_all=pl.bool_("holds_all"), proven=pl.bool_("proven"),
         warnings=tuple(warnings), timings=dict(timings) if isinstance(timings, dict) else {},
+        access_settings=_opt_dict(inputs, "access"), access_stage=_opt_dict(stages, "access"),
     )
+
+
+def _opt_dict(f: _Fields, key: str) -> dict[str, Any] | None:
+    v = f.data.get(key)
+    if v is not None and not isinstance(v, dict):
+        raise f.fail(key, "must be an object or null")
+    return v
 
 
 def read_stages(path: Path, plan: PlanFile) -> tuple[StageRecord, Seats]:
