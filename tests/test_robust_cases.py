@@ -61,11 +61,11 @@ def test_the_nominal_case_comes_first_and_equals_screw_loads():
 
 
 @pytest.mark.parametrize(("changes", "per_screw"), [
-    ({}, 1 + 2 * 4 * 4 * 4),  # mass x COM corners x cone polygon x press-point corners
-    ({"cone_sides": 8}, 1 + 2 * 4 * 8 * 4),
+    ({}, 1 + 2 * 4 * 8 * 4),  # mass x COM corners x cone polygon x press-point corners
+    ({"cone_sides": 4}, 1 + 2 * 4 * 4 * 4),
     ({"press_cone_deg": 0.0}, 1 + 2 * 4 * 4),
     ({"press_point_mm": 0.0, "press_cone_deg": 0.0}, 1 + 8),
-    ({"com_shape": "ellipsoid"}, 1 + 2 * 8 * 4 * 4),
+    ({"com_shape": "ellipsoid"}, 1 + 2 * 8 * 8 * 4),
     ({"com_mm": (0.0, 0.0, 5.0), "press_point_mm": 0.0, "press_cone_deg": 0.0}, 1 + 2),  # z alone moves no load
 ])
 def test_vertex_counts(changes, per_screw):
@@ -76,7 +76,7 @@ def test_vertex_counts(changes, per_screw):
 
 def test_a_tool_torque_doubles_the_cone_vertices():
     screws = [Screw("a", np.array([10.0, 0, 50]), np.array([0, 0, -1.0]), 200.0)]
-    assert vertex_loads(0.5, np.zeros(3), screws, UncertaintySet()).cases_per_screw().tolist() == [1 + 2 * 4 * 4 * 4 * 2]
+    assert vertex_loads(0.5, np.zeros(3), screws, UncertaintySet()).cases_per_screw().tolist() == [1 + 2 * 4 * 8 * 4 * 2]
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -155,7 +155,7 @@ def test_the_assessment_reads_as_json_and_names_its_samples():
     res = assess_robust_params("compliance", CUPS, NORMALS, COM + [0, 0, 5.0], MASS, [screw(0, -10), screw(20, 20)], CUP,
                                CUP.f_max, 18.0, uset)
     data = json.loads(json.dumps(res.to_dict()))
-    assert data["samples"]["load_cases_per_screw"] == [129, 129]
+    assert data["samples"]["load_cases_per_screw"] == [257, 257]
     assert data["samples"]["ratio_grid"] == [0.7, 1.0, 1.3]
     assert data["samples"]["placement_draws"] == 1 + 64
     assert set(data["screws"][0]["by_group_n"]) == set(uset.active())
@@ -184,3 +184,21 @@ def test_point_judge_robust_verdicts():
     assert s.nominal_n == pytest.approx(thr(0, 0), rel=1e-7)
     assert s.worst_n == pytest.approx(min(thr(x, y) for x in (-10, 10) for y in (-10, 10)), rel=1e-7)
     assert vertex_loads(MASS, COM, [screw(0, -55)], uset).cases_per_screw().tolist() == [5]
+
+
+def test_choose_robust_says_fewer_modules_are_not_worth_a_plan_that_fails_within_the_tolerances():
+    from vacfix.robust import choose_robust
+
+    uset = UncertaintySet(com_mm=(25.0, 25.0, 0.0)).only("com")
+    weak = type(CUP)(**{**CUP.__dict__, "f_max": 0.5})
+    fragile = assess_robust_params("compliance", CUPS, NORMALS, COM, MASS, [screw(0, 0)], weak, 0.5, 18.0, uset)
+    wide = np.c_[70 * np.cos(np.radians([45, 135, 225, 315])), 70 * np.sin(np.radians([45, 135, 225, 315])), np.zeros(4)]
+    sturdy = assess_robust_params("compliance", wide, np.tile([0, 0, 1.0], (4, 1)), COM, MASS, [screw(0, 0)], weak, 0.5, 18.0, uset)
+    assert fragile.holds_nominal and not fragile.holds_worst and sturdy.holds_worst
+    choice = choose_robust({3: fragile, 4: sturdy}, nominal_n=3)
+    assert choice.n == 4 and choice.robust
+    assert "the 3-module plan holds only at the nominal point" in choice.messages[0]
+    assert "fewer modules are not worth a plan that fails within the tolerances" in choice.messages[0]
+    assert choose_robust({4: sturdy}, nominal_n=4).messages[0].startswith("the plan is robust")
+    none = choose_robust({3: fragile})
+    assert none.n == 3 and not none.robust and "no configuration of 3-3 modules holds every screw over the uncertainty set" in none.messages[0]

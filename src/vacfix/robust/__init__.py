@@ -5,11 +5,14 @@
 * :mod:`vacfix.robust.worst`: nominal and worst-case verdict per screw of one configuration, and its driver.
 * :mod:`vacfix.robust.polygon`: how far the COM may move before some screw fails (top view).
 * :mod:`vacfix.robust.search`: ``--robust``, the exact search by the worst-case key.
+* :mod:`vacfix.robust.choose`: the robust plan's n and what to say about the nominal one.
+* :mod:`vacfix.robust.figures`: the top view with the COM region and polygons, nominal vs worst-case bars.
 
 The MuJoCo Monte-Carlo check is :func:`vacfix.sim.monte_carlo`.
 """
 
 from vacfix.robust.cases import VertexLoads, robust_loads, robust_params, vertex_loads
+from vacfix.robust.choose import RobustChoice, choose_robust
 from vacfix.robust.polygon import ComPolygon, com_polygon
 from vacfix.robust.search import RobustSearch, robust_judge, search_robust
 from vacfix.robust.uncertainty import (
@@ -32,12 +35,14 @@ __all__ = [
     "GROUPS",
     "ComPolygon",
     "RobustAssessment",
+    "RobustChoice",
     "RobustScrew",
     "RobustSearch",
     "UncertaintySet",
     "VertexLoads",
     "assess_robust",
     "assess_robust_params",
+    "choose_robust",
     "com_polygon",
     "load_uncertainty",
     "nominal_set",

@@ -92,8 +92,9 @@ class UncertaintySet:
     """The tool pushes within this angle of the screw axis (degrees)."""
     placement_mm: float = 1.0
     """Each module's base lies within +- this of its planned x and y (mm)."""
-    cone_sides: int = 4
-    """Sides of the polygon circumscribing the press cone (its vertices are load cases; more: tighter, slower)."""
+    cone_sides: int = 8
+    """Sides of the polygon circumscribing the press cone (its vertices are load cases): it overstates the cone's
+    half-angle by 1 / cos(pi / sides) at its corners (8: 8 %; more: tighter, more load cases)."""
     ellipse_sides: int = 8
     """Sides of the polygon circumscribing the COM ellipse (com_shape 'ellipsoid')."""
     ratio_samples: int = 3
