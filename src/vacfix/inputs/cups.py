@@ -31,10 +31,11 @@ class CupModel:
     """Actuator stroke: extensions from 0 to this are reachable (mm)."""
     base_size_mm: float = 50.0
     """Side of the square magnetic base, for the cell sheet (mm)."""
-    stiffness_normal_n_mm: float = 2.0
-    """Area model: normal stiffness of the compressed balloon (N/mm)."""
-    stiffness_tangential_n_mm: float = 1.0
-    """Area model: tangential (shear) stiffness of the balloon (N/mm)."""
+    stiffness_normal_n_mm: float = 30.0
+    """The judge's (and MuJoCo's) normal stiffness of one compressed balloon (N/mm); assumed: a
+    balloon the tool has fully compressed, as the paper observes. Measure yours."""
+    stiffness_tangential_n_mm: float = 15.0
+    """Its tangential (shear) stiffness (N/mm); assumed, half the normal one."""
 
     def __post_init__(self) -> None:
         for key in ("radius_mm", "f_max_n", "footprint_mm", "base_size_mm", "stiffness_normal_n_mm", "stiffness_tangential_n_mm"):
@@ -54,8 +55,9 @@ class CupModel:
 SGB10 = CupModel(name="sgb10", radius_mm=8.7, f_max_n=5.7)
 """CONVUM SGB-10 as in the paper: r = 8.7 mm, f_max = 5.7 N. The module
 dimensions (footprint = the paper's 60 mm cell diagonal, 80 mm base height,
-50 mm stroke, 50 mm base) and the stiffnesses are assumptions to be replaced
-by the user's own catalogue file where they differ."""
+50 mm stroke, 50 mm base) and the stiffnesses (30 N/mm normal, 15 N/mm tangential: a
+compressed balloon) are assumptions to be replaced by the user's own catalogue file where
+they differ (docs/judge.md)."""
 
 CATALOGUE: dict[str, CupModel] = {"sgb10": SGB10}
 
