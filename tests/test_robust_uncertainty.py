@@ -95,3 +95,15 @@ def test_describe_names_every_tolerance():
     text = UncertaintySet().describe()
     for word in ("COM +-", "mass +-20 %", "mu 0.3-0.7", "press point +-1 mm", "within 5 deg", "placement +-1 mm", "k_t/k_n"):
         assert word in text
+
+
+def test_flags_over_a_file_name_the_flag():
+    from vacfix.robust.uncertainty import uncertainty_from_flags
+
+    base = UncertaintySet(mass_rel=0.1)
+    u = uncertainty_from_flags({"com_mm": [4.0, 4.0, 1.0], "press_cone_deg": 2.0, "mu_range": None}, base)
+    assert u.com_mm == (4.0, 4.0, 1.0) and u.press_cone_deg == 2.0 and u.mass_rel == 0.1 and u.mu_range == (0.3, 0.7)
+    with pytest.raises(ConfigError, match=r"^--mu-range must be \[low, high\] with low <= high, got \[0.9, 0.1\]"):
+        uncertainty_from_flags({"mu_range": [0.9, 0.1]})
+    with pytest.raises(ConfigError, match=r"^--com-tol\[2\] must be >= 0 mm"):
+        uncertainty_from_flags({"com_mm": [1.0, 1.0, -2.0]})

@@ -202,3 +202,25 @@ def test_choose_robust_says_fewer_modules_are_not_worth_a_plan_that_fails_within
     assert choose_robust({4: sturdy}, nominal_n=4).messages[0].startswith("the plan is robust")
     none = choose_robust({3: fragile})
     assert none.n == 3 and not none.robust and "no configuration of 3-3 modules holds every screw over the uncertainty set" in none.messages[0]
+
+
+def test_figures_draw_the_region_the_polygons_and_the_bars():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vacfix.robust.figures import draw_com_region, draw_worst_bars, tolerance_outline
+
+    uset = UncertaintySet(com_mm=(25.0, 25.0, 0.0)).only("com")
+    weak = type(CUP)(**{**CUP.__dict__, "f_max": 0.5})
+    a = assess_robust_params("compliance", CUPS, NORMALS, COM, MASS, [screw(0, 0), screw(0, -55)], weak, 0.5, 18.0, uset)
+    fig, (left, right) = plt.subplots(1, 2)
+    draw_com_region(left, a, CUPS, CUP.radius, screws_xy=np.array([[0, 0], [0, -55.0]]), title="top view")
+    draw_worst_bars(right, a, mc_fraction=[1.0, 0.0])
+    labels = [t.get_text() for t in left.get_legend().get_texts()]
+    assert "COM tolerance" in labels and any("COM may move" in x for x in labels)
+    assert len(right.patches) == 4  # two screws, nominal and worst bars
+    outline = tolerance_outline(np.zeros(2), a)
+    assert np.abs(outline).max() == pytest.approx(25.0)
+    plt.close(fig)

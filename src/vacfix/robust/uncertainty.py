@@ -266,3 +266,34 @@ def load_uncertainty(path: str | Path, base: UncertaintySet | None = None) -> Un
     source = f"uncertainty file '{p}'"
     data = parse_text(text, source, "json" if p.suffix.lower() == ".json" else "yaml", ConfigError)
     return uncertainty_from_dict(data, source, base)
+
+
+FLAGS: dict[str, str] = {
+    "com_mm": "--com-tol", "com_shape": "--com-shape", "mass_rel": "--mass-tol", "mu_range": "--mu-range",
+    "stiffness_scale": "--stiffness-scale", "stiffness_ratio": "--stiffness-ratio", "press_point_mm": "--press-tol",
+    "press_cone_deg": "--press-cone", "placement_mm": "--placement-tol", "cone_sides": "--cone-sides",
+    "placement_samples": "--placement-samples",
+}
+"""The command-line flag proposed for each field (values as in the file: 'X,Y,Z' and 'LO,HI' lists split at commas)."""
+
+
+def uncertainty_from_flags(values: dict[str, Any], base: UncertaintySet | None = None) -> UncertaintySet:
+    """The set from command-line values (field name -> parsed value; None: not given) over ``base`` (a file's set, or the defaults).
+
+    Raises:
+        ConfigError: naming the flag (see :data:`FLAGS`) and the fix.
+    """
+    out = base or UncertaintySet()
+    for key, value in values.items():
+        if value is None:
+            continue
+        if key not in FIELDS:
+            raise ConfigError(f"unknown uncertainty field {key!r}: the fields are {', '.join(FIELDS)}")
+        flag = FLAGS.get(key, key)
+        change: dict[str, Any] = {key: tuple(value) if isinstance(value, list) else value}
+        try:
+            out = dataclasses.replace(out, **change)
+        except ConfigError as exc:
+            message = str(exc).replace("uncertainty set: ", "", 1).replace(f"{key}", flag, 1)
+            raise ConfigError(message) from None
+    return out
