@@ -222,11 +222,12 @@ def plan(
     searches: dict[int, SearchOutcome] = {}
     ns = list(range(cfg.n_min, cfg.n_max + 1))
     start = time.perf_counter()
+    weights = {1: 0.5, 2: 1.0, 3: 2.5, 4: 2.5}  # more modules, more configurations: a larger share of the time limit
     for k, n in enumerate(ns):
         if n == 4 and any(holds(s.worst, cfg.press_n) for s in searches.values()):
             continue  # four modules only where fewer cannot hold
         left = cfg.time_limit_s - (time.perf_counter() - start) if cfg.time_limit_s > 0 else 0.0
-        share = 0.0 if cfg.time_limit_s <= 0 else max(0.2, left / (len(ns) - k))
+        share = 0.0 if cfg.time_limit_s <= 0 else max(0.2, left * weights[n] / sum(weights[m] for m in ns[k:]))
         stage.start(f"search_{n}", f"{n}-module search over {sub.size:,} candidates ({judge.kind} judge)")
         res = search(space, judge, n, share, progress=stage.say)
         searches[n] = _map_outcome(res, sub)
