@@ -29,7 +29,6 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from vacfix.models.compliance import ComplianceParams, candidate_matrices, scale_loads
-from vacfix.models.frames import cup_frames
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.search import kernels
@@ -143,9 +142,8 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         node_mat = np.zeros((tree.n_nodes, 1, 1))
         node_wmap = cols[rep][:, :, None]
         node_geo = np.zeros((tree.n_nodes, 3))
-        v = cols[tree.order]
-        for node in range(tree.n_nodes):
-            node_geo[node, 0] = float(np.linalg.norm(v[tree.lo[node] : tree.hi[node]] - cols[rep[node]], axis=1).max())
+        node_of, member = _pairs(tree)
+        np.maximum.at(node_geo[:, 0], node_of, np.linalg.norm(cols[member] - cols[rep[node_of]], axis=1))
         w0, w1 = -loads.w0, -loads.w1
         k_trans = k_rot = 0.0
         cols_t = np.ascontiguousarray(cols[tree.order])
@@ -176,61 +174,61 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
     return problem, tree.order
 
 
+def _pairs(tree: Tree) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Every (node, member) pair, members as candidate indices: (P,) node ids and (P,) members."""
+    sizes = tree.hi - tree.lo
+    node = np.repeat(np.arange(tree.n_nodes), sizes)
+    pos = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes) + np.repeat(tree.lo, sizes)
+    return node, tree.order[pos]
+
+
 def _medoids(tree: Tree, pts: NDArray[np.float64]) -> NDArray[np.int64]:
-    """(M,) for each node, the member nearest to the centre of its box (index into pts)."""
-    v = pts[tree.order]
-    rep = np.empty(tree.n_nodes, dtype=np.int64)
+    """(M,) for each node, the member nearest to the centre of its box (index into pts; ties by tree order)."""
+    node, member = _pairs(tree)
     centre = 0.5 * (tree.box[:, :3] + tree.box[:, 3:])
-    for node in range(tree.n_nodes):
-        d = np.linalg.norm(v[tree.lo[node] : tree.hi[node]] - centre[node], axis=1)
-        rep[node] = tree.order[tree.lo[node] + int(np.argmin(d))]
-    return rep
+    d = np.linalg.norm(pts[member] - centre[node], axis=1)
+    first = np.lexsort((np.arange(node.size), d, node))
+    starts = np.searchsorted(node[first], np.arange(tree.n_nodes))
+    return np.asarray(member[first][starts], dtype=np.int64)
 
 
 def _compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep: NDArray[np.int64],
                        kp: ComplianceParams) -> NDArray[np.float64]:
-    """(M, 3) per node: (dr, alpha, dq) of its members against its representative (see judge_cases)."""
-    d_t = np.array([kp.k_tangential, kp.k_tangential, kp.k_normal])
-    d_r = np.array([kp.k_bending, kp.k_bending, kp.k_torsion])
-    rot = cup_frames(nrm)
+    """(M, 3) per node: (dr, alpha, dq) of its members against its representative (see judge_cases).
+
+    dq is the relative change of a cup's stiffness when its normal turns by the angle between a
+    member's and the representative's normals: with the stiffness isotropic in the tangent plane it
+    depends on that angle only, through the 2 x 2 block of the plane holding both normals.
+    """
+    node, member = _pairs(tree)
+    m = rep[node]
+    dr = np.linalg.norm(pts[member] - pts[m], axis=1)
+    n0 = nrm[m] / np.linalg.norm(nrm[m], axis=1, keepdims=True)
+    ni = nrm[member] / np.linalg.norm(nrm[member], axis=1, keepdims=True)
+    ang = np.arccos(np.clip(np.einsum("ij,ij->i", ni, n0), -1.0, 1.0))
+    c, s_ = np.cos(ang), np.sin(ang)
+    dq = np.zeros(node.size)
+    for a, b in ((kp.k_tangential, kp.k_normal), (kp.k_bending, kp.k_torsion)):
+        # diag(a, b) turned by the angle, minus diag(a, b), scaled by diag(a, b)^-1/2 on both sides
+        m11 = (a * c * c + b * s_ * s_ - a) / a
+        m22 = (a * s_ * s_ + b * c * c - b) / b
+        m12 = (a - b) * c * s_ / np.sqrt(a * b)
+        tr, det = m11 + m22, m11 * m22 - m12 * m12
+        disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+        dq = np.maximum(dq, np.maximum(np.abs(tr / 2 + disc), np.abs(tr / 2 - disc)))
     geo = np.zeros((tree.n_nodes, 3))
-    for node in range(tree.n_nodes):
-        members = tree.order[tree.lo[node] : tree.hi[node]]
-        m = rep[node]
-        geo[node, 0] = float(np.linalg.norm(pts[members] - pts[m], axis=1).max())
-        n0 = nrm[m] / np.linalg.norm(nrm[m])
-        ni = nrm[members] / np.linalg.norm(nrm[members], axis=1, keepdims=True)
-        cosang = np.clip(ni @ n0, -1.0, 1.0)
-        ang = np.arccos(cosang)
-        geo[node, 1] = float((2 * np.sin(ang / 2)).max())
-        worst = 0.0
-        for k in np.flatnonzero(ang > 1e-12):
-            q = _rotation_between(n0, ni[k])
-            q_loc = rot[m].T @ q @ rot[m]
-            for diag in (d_t, d_r):
-                dq = q_loc @ np.diag(diag) @ q_loc.T - np.diag(diag)
-                scaled = dq / np.sqrt(np.outer(diag, diag))
-                worst = max(worst, float(np.abs(np.linalg.eigvalsh(scaled)).max()))
-        geo[node, 2] = worst
+    np.maximum.at(geo[:, 0], node, dr)
+    np.maximum.at(geo[:, 1], node, 2 * np.sin(ang / 2))
+    np.maximum.at(geo[:, 2], node, dq)
     return geo
-
-
-def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The smallest rotation taking unit vector a to unit vector b (Rodrigues)."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
-    s = float(np.linalg.norm(v))
-    if s < 1e-15:
-        return np.eye(3)
-    k = v / s
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * kx + (1 - c) * kx @ kx
 
 
 def _node_min(tree: Tree, values: NDArray[np.float64]) -> NDArray[np.float64]:
     """(M,) the smallest member value of each node."""
-    v = values[tree.order]
-    return np.array([v[a:b].min() for a, b in zip(tree.lo, tree.hi)])
+    node, member = _pairs(tree)
+    out = np.full(tree.n_nodes, np.inf)
+    np.minimum.at(out, node, values[member])
+    return out
 
 
 def _lattice(points: NDArray[np.float64], target: int) -> NDArray[np.int64]:
