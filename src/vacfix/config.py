@@ -95,7 +95,7 @@ class Config:
     model as the judge, reachability as a constraint). ``"paper"``: the
     paper's method (50-NN normals with the index tie rule, the point model as
     the judge)."""
-    time_limit_s: float = 5.0
+    time_limit_s: float = 3.0
     """Search time limit (s). When it ends the search early, the plan gives the
     best configuration found and a proven bound on any other (the gap).
     0 runs the search to proof."""
