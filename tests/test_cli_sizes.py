@@ -9,7 +9,7 @@ import trimesh
 
 from vacfix.cli.console import Console
 from vacfix.cli.parser import UsageError
-from vacfix.cli.sizes import check_budget, check_sizes, expected_points
+from vacfix.cli.sizes import check_sizes, expected_points
 from vacfix.config import Config
 from vacfix.inputs.cups import SGB10
 from vacfix.inputs.mesh import load_mesh
@@ -47,15 +47,6 @@ def test_seal_rays_that_do_not_fit_are_refused_with_a_count_that_does(casing_par
         check_sizes(casing_part, cfg, SGB10, Console(True), available=8 * GB)
     rays = int(re.search(r"use --seal-rays (\d+) or fewer", str(info.value)).group(1))
     check_sizes(casing_part, Config(seal_rays=rays), SGB10, Console(True), available=8 * GB)
-
-
-def test_a_budget_the_numpy_scan_cannot_hold_is_refused():
-    cfg = Config(n_max=4)
-    with pytest.raises(UsageError, match=r"--search-budget 1,000,000,000 lets the 4-module scan hold") as info:
-        check_budget(cfg, 1_000_000_000, available=8 * GB)
-    ok = int(re.search(r"use --search-budget ([\d,]+) or less", str(info.value)).group(1).replace(",", ""))
-    check_budget(cfg, ok, available=8 * GB)
-    check_budget(Config(), 1_000_000_000, available=8 * GB)  # the compiled 2/3-module search holds no list
 
 
 def test_a_fine_grid_that_fits_warns_that_it_is_long(casing_part, capsys):

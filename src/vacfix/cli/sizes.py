@@ -113,27 +113,8 @@ def _estimate(p0: float, cfg: Any) -> tuple[float, int, int]:
     return p0, int(p0 * k * BYTES_PER_NEIGHBOUR), int(p0 * SUPPORT_SHARE * rays * BYTES_PER_SEAL_RAY)
 
 
-BYTES_PER_CONFIGURATION = 80
-"""The numpy scan (4 modules, or --hull offsets) holds every configuration it scores: n int64 indices
-each, twice over while the blocks are gathered."""
-
-
-def check_budget(cfg: Any, budget: int | None, available: int | None = None) -> None:
-    """Refuse a --search-budget whose configurations would not fit in memory (the numpy scan keeps them all)."""
-    if budget is None or not (cfg.n_max == 4 or cfg.hull == "offsets"):
-        return
-    avail = available if available is not None else available_memory()
-    need = BASE_BYTES + budget * BYTES_PER_CONFIGURATION
-    if avail is not None and need > MEMORY_SHARE * avail:
-        ok = int((MEMORY_SHARE * avail - BASE_BYTES) / BYTES_PER_CONFIGURATION)
-        raise UsageError(f"--search-budget {budget:,} lets the {'4-module' if cfg.n_max == 4 else '--hull offsets'} scan hold "
-                         f"about {size_text(need)} of configurations, more than the {size_text(int(avail))} available: "
-                         f"use --search-budget {max(ok, 1):,} or less")
-
-
-def check_sizes(part: Any, cfg: Any, cup: Any, con: Console, available: int | None = None, budget: int | None = None) -> None:
+def check_sizes(part: Any, cfg: Any, cup: Any, con: Console, available: int | None = None) -> None:
     """Refuse (UsageError naming the flag) a run that would not fit in memory; warn about a long one."""
-    check_budget(cfg, budget, available)
     p0 = expected_points(part, cfg.grid_mm)
     _check_memory(p0, cfg, available)
     if p0 > MANY_POINTS:

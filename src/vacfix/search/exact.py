@@ -262,14 +262,22 @@ class Deadline:
 
 def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str,
          max_expansions: int | None = None) -> tuple[kernels.State, bool]:
-    """Expand until proven or out of time; returns the state and whether the proof is complete."""
-    steps = 2000 if max_expansions is None else max(1, min(2000, max_expansions))
-    done = 0
+    """Expand until proven, out of time or out of work; returns the state and whether the proof is complete.
+
+    The work budget counts the tuples popped from the heap, so a search stopped by it ends at the
+    same point on any machine (the time limit does not: it is checked between chunks whose size
+    adapts to the speed of the kernel)."""
+    steps = 2000
+    start = int(state.ist[kernels.POPPED])
     last_report = time.perf_counter()
     while True:
+        if max_expansions is not None:
+            left = max_expansions - (int(state.ist[kernels.POPPED]) - start)
+            if left <= 0:
+                return state, False
+            steps = min(steps, left)
         t = time.perf_counter()
         status = kernels.expand(problem, state, steps)
-        done += steps
         dt = time.perf_counter() - t
         if status == kernels.DONE:
             return state, True
@@ -279,7 +287,7 @@ def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say
             steps = min(steps * 2, 1 << 22)
         elif dt > 0.2:
             steps = max(steps // 2, 100)
-        if deadline.left() <= 0 or (max_expansions is not None and done >= max_expansions):
+        if deadline.left() <= 0:
             return state, False
         if say is not None and time.perf_counter() - last_report > 1.0:
             last_report = time.perf_counter()
@@ -343,6 +351,7 @@ def search(
         "leaf_groups": int(state.ist[kernels.LEAVES]),
         "considered": int(state.ist[kernels.CONFIGS]),
         "scored": int(state.ist[kernels.EVALUATED]),
+        "expanded": int(state.ist[kernels.POPPED]),
     }
     if not found:
         return SearchOutcome(n, None, -math.inf, -math.inf, -math.inf if proven else math.inf, proven, deadline.elapsed(), counts)

@@ -46,7 +46,8 @@ DONE, STEPS, FULL = 0, 1, 2
 complete), its step budget used, or the heap full."""
 
 # ist fields
-SIZE, BOUNDED, PRUNED, LEAVES, CONFIGS, EVALUATED, FOUND, UPDATES = range(8)
+SIZE, BOUNDED, PRUNED, LEAVES, CONFIGS, EVALUATED, FOUND, UPDATES, POPPED = range(9)
+N_IST = 9
 
 
 class Problem(NamedTuple):
@@ -664,6 +665,7 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
             return FULL
         ub, ubm = s.heap_key[0, 0], s.heap_key[0, 1]
         _pop(s, nodes)
+        s.ist[POPPED] += 1
         if not _keep(s, ub, ubm):
             s.ist[PRUNED] += 1  # raised bar since it was pushed (or a tie it cannot win on the margin)
             continue
@@ -739,7 +741,7 @@ def make_state(n_cases: int, capacity: int) -> State:
     return State(
         heap_nodes=np.zeros((capacity, 4), dtype=np.int64),
         heap_key=np.zeros((capacity, 3)),
-        ist=np.zeros(8, dtype=np.int64),
+        ist=np.zeros(N_IST, dtype=np.int64),
         inc_pos=np.zeros(4, dtype=np.int64),
         inc_ids=np.zeros(4, dtype=np.int64),
         inc_key=np.array([-math.inf, -math.inf]),
