@@ -11,6 +11,7 @@ import trimesh
 from factories import CUP, judge_of, random_scene, space_of
 from vacfix.access import (
     SGB10_MODULE,
+    AccessSettings,
     ModuleGeometry,
     Table,
     bases_overlap,
@@ -19,11 +20,11 @@ from vacfix.access import (
     module_clearances,
     node_bases_must_overlap,
 )
-from vacfix.access.planner import plan_with_access
 from vacfix.access.solids import TriangleSoup
 from vacfix.config import Config
 from vacfix.inputs.mesh import load_mesh
 from vacfix.inputs.screws import Screw
+from vacfix.pipeline import plan
 from vacfix.search import reference as ref
 from vacfix.search.exact import search
 
@@ -53,10 +54,10 @@ def test_the_plan_avoids_a_column_through_a_low_rim() -> None:
     part = load_mesh(rimmed_plate(), mass_kg=0.4, com=[80.0, 50.0, 34.0])
     screws = [Screw(str(i), np.array([x, 50.0, 38.0]), np.array([0, 0, -1.0])) for i, x in enumerate((6.0, 154.0, 80.0))]
     cfg = Config(grid_mm=4.0, time_limit_s=0, n_min=2, n_max=2)
-    blind = plan_with_access(part, screws, config=cfg, constrained=False)
-    safe = plan_with_access(part, screws, config=cfg)
-    assert blind.plan.searches[2].proven and safe.plan.searches[2].proven
-    blind_check, safe_check = blind.chosen_check, safe.chosen_check
+    blind = plan(part, screws, config=cfg, access=AccessSettings(constrain=False))
+    safe = plan(part, screws, config=cfg)
+    assert blind.searches[2].proven and safe.searches[2].proven
+    blind_check, safe_check = blind.chosen.access, safe.chosen.access
     assert blind_check is not None and safe_check is not None
     assert all(m.column_gap_mm < 0 for m in blind_check.modules)  # both columns through the rim
     assert blind_check.collides
@@ -68,9 +69,9 @@ def test_the_plan_avoids_a_column_through_a_low_rim() -> None:
         assert d >= SGB10_MODULE.column_radius_mm + SGB10_MODULE.clearance_mm - 1e-9
     counts = safe.access.counts()
     assert counts["cup"] > 0 and counts["column"] > 0
-    assert safe.n_searched == counts["kept"] < blind.n_searched
+    assert safe.searched == counts["kept"] < blind.searched
     # the price of a fixture that fits: the best press drops, but it is still the optimum among fitting ones
-    assert safe.plan.chosen.worst_threshold <= blind.plan.chosen.worst_threshold + 1e-9
+    assert safe.chosen.worst_threshold <= blind.chosen.worst_threshold + 1e-9
 
 
 def test_column_and_cup_gaps_are_the_rim_depth_less_the_module() -> None:

@@ -17,7 +17,7 @@ from vacfix.cli.main import main
 from vacfix.cli.parser import UsageError, build_parser, check_args, flagify, join_negative_values, parse_args
 
 POSITIONAL = {"candidates": ["m.stl", "--out", "o"], "plan": ["m.stl", "--out", "o"], "demo": [],
-              "report": ["p.json"], "export-mjcf": ["p.json"], "simulate": ["p.json"]}
+              "report": ["p.json"], "export-mjcf": ["p.json"], "simulate": ["p.json"], "batch": ["parts.yaml", "--out", "o"]}
 PARSER = build_parser()
 
 

@@ -75,3 +75,24 @@ def test_any_mapping_is_a_cup_or_a_cup_error(data):
         return
     assert math.isfinite(cup.radius_mm) and cup.radius_mm > 0 and cup.f_max_n > 0
     assert set(data) <= set(CUP_FILE_KEYS)
+
+
+def test_a_module_section_reaches_the_access_solids_and_a_typo_is_named(tmp_path, capsys):
+    from vacfix.access import module_for_cup
+    from vacfix.cli.main import main
+
+    good = tmp_path / "cup.yaml"
+    good.write_text("name: wide\nradius_mm: 8.7\nf_max_n: 5.7\nmodule:\n  column_radius_mm: 12\n")
+    cup = load_cup(good)
+    assert module_for_cup(cup, cup.module).column_radius_mm == 12.0
+    assert module_for_cup(load_cup("sgb10"), None).column_radius_mm != 12.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nradius_mm: 8.7\nf_max_n: 5.7\nmodule:\n  colum_radius_mm: 3\n")
+    out = tmp_path / "o"
+    assert main(["demo", "--cup", str(bad), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "did you mean 'column_radius_mm'" in err
+    assert not out.exists()
+    (tmp_path / "list.yaml").write_text("name: x\nradius_mm: 8.7\nf_max_n: 5.7\nmodule: [1, 2]\n")
+    with pytest.raises(CupModelError, match="'module' must be a mapping"):
+        load_cup(tmp_path / "list.yaml")

@@ -76,20 +76,8 @@ class Config:
     residual_moment_tol: float = 1.0
     """Moment residual (N·mm) above which the solution is not an equilibrium."""
 
-    model: Literal["point", "area"] = "area"
-    """Statics model that chooses the plan: the area model's feasibility LP
-    (default), or the paper's point model (``"point"``). Both verdicts are
-    always reported."""
-    area_shortlist: int = 40
-    """Area model: configurations per n re-evaluated, the best by the point
-    key and the best by hull margin (each up to this many)."""
     mu: float = 0.5
     """Coulomb friction coefficient of the balloon on the part [0.5]."""
-    ring_points: int = 12
-    """Area model: contact points on each cup's ring."""
-    friction_facets: int = 8
-    """Area model: facets of the linearised friction cone."""
-
     profile: Literal["default", "paper"] = "default"
     """``"default"``: the physical profile (cup-seat normals, the compliance
     model as the judge, reachability as a constraint). ``"paper"``: the
@@ -99,6 +87,11 @@ class Config:
     """Search time limit (s). When it ends the search early, the plan gives the
     best configuration found and a proven bound on any other (the gap).
     0 runs the search to proof."""
+    search_budget: int | None = None
+    """Most tuples of k-d nodes each n-module search pops from its heap (None: no
+    such limit). Unlike the time limit it stops the search at the same point on
+    any machine, so a run with ``time_limit_s=0`` and a budget is reproducible;
+    the plan states the gap either way."""
     move_tol_mm: float = 1.0
     """The judge's 'moves' limit: largest displacement of the COM under the
     press, measured from the pose settled under gravity (mm); also MuJoCo's."""
@@ -142,8 +135,6 @@ class Config:
             raise ConfigError("spacing must be 'cells' or 'distance'")
         if self.hull not in ("disks", "offsets"):
             raise ConfigError("hull must be 'disks' or 'offsets'")
-        if self.model not in ("point", "area"):
-            raise ConfigError("model must be 'point' or 'area'")
         if not 1 <= self.n_min <= self.n_max <= 4:
             raise ConfigError(f"need 1 <= n_min <= n_max <= 4, got n_min={self.n_min}, n_max={self.n_max}")
         if self.press_n < 0 or not math.isfinite(self.press_n):
@@ -158,14 +149,13 @@ class Config:
                 raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
         if self.move_tol_mm <= 0 or self.tilt_tol_deg <= 0:
             raise ConfigError("move_tol_mm and tilt_tol_deg must be positive")
+        if self.search_budget is not None and (isinstance(self.search_budget, bool) or not isinstance(self.search_budget, int)
+                                               or self.search_budget < 1):
+            raise ConfigError(f"search_budget must be a whole number >= 1 or None, got {self.search_budget!r}")
         if self.max_rays < 1:
             raise ConfigError("max_rays must be >= 1")
         if self.footprint_mm is not None and not self.footprint_mm > 0:
             raise ConfigError("footprint_mm must be positive")
-        if self.area_shortlist < 1:
-            raise ConfigError("area_shortlist must be >= 1")
-        if self.ring_points < 3 or self.friction_facets < 3:
-            raise ConfigError("ring_points and friction_facets must be >= 3")
 
     @property
     def cell_side_mm(self) -> float:

@@ -28,6 +28,7 @@ from vacfix.access import (
     centred_table_z,
     check_configuration,
     inside_by_parity,
+    module_for_cup,
 )
 from vacfix.assess import assess, compliance_params
 from vacfix.candidates import find_candidates
@@ -183,8 +184,8 @@ def plan(
     judge_normals = record.normals[idx] if cfg.profile == "paper" else seats.normals
 
     pts = record.points[idx]
-    settings = access or AccessSettings()
-    constrained = cfg.profile != "paper"
+    settings = access or AccessSettings(module=module_for_cup(cup_model, cup_model.module, f"cup {cup_model.name!r}, module"))
+    constrained = cfg.profile != "paper" and settings.constrain
     stage.start("access", "access: columns, bases, table and tool paths per candidate")
     soup = TriangleSoup.of(part)
     inside = inside_by_parity(caster) if part.watertight else None
@@ -229,7 +230,7 @@ def plan(
         left = cfg.time_limit_s - (time.perf_counter() - start) if cfg.time_limit_s > 0 else 0.0
         share = 0.0 if cfg.time_limit_s <= 0 else max(0.2, left * weights[n] / sum(weights[m] for m in ns[k:]))
         stage.start(f"search_{n}", f"{n}-module search over {sub.size:,} candidates ({judge.kind} judge)")
-        res = search(space, judge, n, share, progress=stage.say)
+        res = search(space, judge, n, share, progress=stage.say, max_expansions=cfg.search_budget)
         searches[n] = _map_outcome(res, sub)
     stage.start("verdicts", "all three models on the best configurations")
     by_n: dict[int, Configuration | None] = {}
@@ -249,7 +250,8 @@ def plan(
             warnings.append("the paper profile plans collision-blind, and its plan collides (see the access section): "
                             "the default profile avoids that")
     return Plan(part=part, screws=screw_list, cup=cup_model, config=cfg, record=record, seats=seats, by_n=by_n, searches=searches,
-                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=acc, access_settings=settings)
+                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=acc, access_settings=settings,
+                searched=int(sub.size))
 
 
 def _with_access(conf: Configuration, acc: CandidateAccess, seats: Seats, cup: CupModel, cfg: Config, soup: TriangleSoup,
@@ -307,10 +309,14 @@ def _search_warnings(searches: dict[int, SearchOutcome], by_n: dict[int, Configu
     out: list[str] = []
     for n, res in searches.items():
         if not res.proven:
+            by_budget = cfg.search_budget is not None and res.counts.get("expanded", 0) >= cfg.search_budget
+            why = (f"at its search budget of {cfg.search_budget:,} node tuples" if by_budget
+                   else f"at its time limit after {res.time_s:.1f} s")
+            fix = "without --search-budget and with --time-limit 0" if by_budget else "with --time-limit 0"
             out.append(
-                f"the {n}-module search stopped at its time limit after {res.time_s:.1f} s: the best found holds to "
+                f"the {n}-module search stopped {why}: the best found holds to "
                 f"{fmt_press(res.worst)} N and no {n}-module configuration holds more than {fmt_press(res.bound)} N "
-                f"(gap {fmt_press(res.gap)} N); rerun with --time-limit 0 to prove the optimum"
+                f"(gap {fmt_press(res.gap)} N); rerun {fix} to prove the optimum"
             )
         if res.config is None:
             out.append(_why_none(n, cfg, cup, space, judge))

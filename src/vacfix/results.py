@@ -191,6 +191,8 @@ class Plan:
     """The per-candidate access checks (:class:`vacfix.access.CandidateAccess`)."""
     access_settings: Any = None
     """The module solids, table and tool used (:class:`vacfix.access.AccessSettings`)."""
+    searched: int = 0
+    """Candidates the search saw: the final candidates the access filters and the table kept."""
 
     @property
     def judge(self) -> str:

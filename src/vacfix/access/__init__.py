@@ -16,31 +16,88 @@ The pieces, in the order a plan uses them:
   and the pictures (:mod:`vacfix.access.draw`).
 """
 
-from vacfix.access.check import FixtureCheck, check_configuration
-from vacfix.access.collide import BACKENDS, CollisionBackendMissing, fcl_available, fcl_part_access
-from vacfix.access.filters import REASON_TITLES, REASONS, CandidateAccess, candidate_filters
-from vacfix.access.fixture import (
-    ModuleCheck,
-    bases_overlap,
-    bases_overlap_matrix,
-    centred_table_z,
-    module_clearances,
-    node_bases_must_overlap,
-    table_range,
-)
-from vacfix.access.geometry import (
-    SGB10_MODULE,
-    AccessSettings,
-    ModuleGeometry,
-    ModuleGeometryError,
-    Table,
-    ToolSpec,
-    load_module,
-    module_for_cup,
-    parse_table,
-)
-from vacfix.access.solids import TriangleSoup
-from vacfix.access.tool import ToolAccess, inside_by_parity, part_access, tool_access, tool_blockers
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from vacfix.access.check import FixtureCheck, check_configuration
+    from vacfix.access.collide import BACKENDS, CollisionBackendMissing, fcl_available, fcl_part_access
+    from vacfix.access.filters import REASON_TITLES, REASONS, CandidateAccess, candidate_filters
+    from vacfix.access.fixture import (
+        ModuleCheck,
+        bases_overlap,
+        bases_overlap_matrix,
+        centred_table_z,
+        module_clearances,
+        node_bases_must_overlap,
+        table_range,
+    )
+    from vacfix.access.geometry import (
+        SGB10_MODULE,
+        AccessSettings,
+        ModuleGeometry,
+        ModuleGeometryError,
+        Table,
+        ToolSpec,
+        load_module,
+        module_for_cup,
+        parse_table,
+    )
+    from vacfix.access.solids import TriangleSoup
+    from vacfix.access.tool import ToolAccess, inside_by_parity, part_access, tool_access, tool_blockers
+
+
+_LAZY: dict[str, str] = {
+    "AccessSettings": "vacfix.access.geometry",
+    "BACKENDS": "vacfix.access.collide",
+    "CandidateAccess": "vacfix.access.filters",
+    "CollisionBackendMissing": "vacfix.access.collide",
+    "FixtureCheck": "vacfix.access.check",
+    "ModuleCheck": "vacfix.access.fixture",
+    "ModuleGeometry": "vacfix.access.geometry",
+    "ModuleGeometryError": "vacfix.access.geometry",
+    "REASONS": "vacfix.access.filters",
+    "REASON_TITLES": "vacfix.access.filters",
+    "SGB10_MODULE": "vacfix.access.geometry",
+    "Table": "vacfix.access.geometry",
+    "ToolAccess": "vacfix.access.tool",
+    "ToolSpec": "vacfix.access.geometry",
+    "TriangleSoup": "vacfix.access.solids",
+    "bases_overlap": "vacfix.access.fixture",
+    "bases_overlap_matrix": "vacfix.access.fixture",
+    "candidate_filters": "vacfix.access.filters",
+    "centred_table_z": "vacfix.access.fixture",
+    "check_configuration": "vacfix.access.check",
+    "fcl_available": "vacfix.access.collide",
+    "fcl_part_access": "vacfix.access.collide",
+    "inside_by_parity": "vacfix.access.tool",
+    "load_module": "vacfix.access.geometry",
+    "module_clearances": "vacfix.access.fixture",
+    "module_for_cup": "vacfix.access.geometry",
+    "node_bases_must_overlap": "vacfix.access.fixture",
+    "parse_table": "vacfix.access.geometry",
+    "part_access": "vacfix.access.tool",
+    "table_range": "vacfix.access.fixture",
+    "tool_access": "vacfix.access.tool",
+    "tool_blockers": "vacfix.access.tool",
+}
+"""Where each public name lives: the compiled collision kernels load on first use, so the command
+line's parser (which reads the tool's defaults) starts without numba."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'vacfix.access' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "BACKENDS",

@@ -320,6 +320,10 @@ class AccessSettings:
     module: ModuleGeometry = field(default_factory=ModuleGeometry)
     table: Table = field(default_factory=Table)
     tool: ToolSpec = field(default_factory=ToolSpec)
+    constrain: bool = True
+    """In the default profile the collisions are constraints of the search; False plans
+    collision-blind (as the paper profile always does) and only reports them (``--no-access``)."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {"module": self.module.to_dict(), "table": self.table.to_dict(), "tool": self.tool.to_dict()}
+        return {"module": self.module.to_dict(), "table": self.table.to_dict(), "tool": self.tool.to_dict(),
+                "constrain": self.constrain}

@@ -23,10 +23,10 @@ from vacfix import __version__
 from vacfix.cli.console import Console
 from vacfix.cli.parser import (
     UsageError,
+    access_from_args,
     config_from_args,
     density_warning,
     plan_config_from_args,
-    search_kwargs,
     sweep_check,
 )
 from vacfix.errors import MeshError, OutputError, PlanFileError
@@ -142,15 +142,16 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     if not args.screws:
         raise UsageError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
     inp = read_inputs(args, con, mesh)
+    access = access_from_args(args, inp.cup)
     sweep_check(args, len(inp.screws.screws))
     check_sizes_early(mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         part = load_part(args, mesh, inp, default_mass, con)
-        check_sizes(part, cfg, inp.cup, con, budget=args.search_budget)
+        check_sizes(part, cfg, inp.cup, con)
         from vacfix.pipeline import plan as make_plan
 
-        result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, progress=con.progress,
-                           **search_kwargs(args, make_plan, con.warn))
+        result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, access=access,
+                           progress=con.progress)
         with out.stage() as tmp:
             written = write_plan_outputs(tmp, result, args.no_report, con)
     from vacfix.report.summary import plan_summary
@@ -166,7 +167,7 @@ def write_plan_outputs(folder: Path, result: Any, no_report: bool, con: Console)
     report.html, all drawn from the plan.json just written, as ``vacfix report`` draws them."""
     import numpy as np
 
-    from vacfix.io.plan_v2 import read_plan, write_plan_files
+    from vacfix.io.plan_file import read_plan, write_plan_files
     from vacfix.io.stages import write_stage_ply
 
     con.progress("writing plan.json and Table I")
@@ -203,6 +204,32 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return cmd_plan(args, mesh_path=CASING_MESH, default_mass=CASING_MASS_KG)
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    """Every part of a catalogue on Dask (vacfix.batch.run_batch); the run's options are every part's defaults."""
+    import sys
+
+    from vacfix.batch import ProgressBar, run_batch
+    from vacfix.batch.summary import result_text
+
+    con = Console(args.quiet)
+    cfg = plan_config_from_args(args, con.warn)
+    bar = None if args.quiet else ProgressBar(sys.stderr)
+    try:
+        result = run_batch(args.catalog, args.out, config=cfg, cup=args.cup, report=not args.no_report, workers=args.workers,
+                           scheduler=args.scheduler, force=args.force, progress=bar)
+    except BaseException as exc:
+        if bar is not None:
+            bar.close()
+        if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM
+            con.warn("batch stopped: every part finished so far is kept (summary.csv lists them); run the same command "
+                     "again to continue")
+        raise
+    for w in result.warnings:
+        con.warn(w)
+    con.out(result_text(list(result.rows), args.out, result.elapsed_s, result.workers))
+    return result.exit_code
+
+
 # --- commands on a plan -----------------------------------------------------------------
 
 
@@ -222,7 +249,7 @@ def read_plan(args: argparse.Namespace) -> tuple[Path, Any]:
     plan_file = plan_file_of(args.plan)
     if getattr(args, "mesh", None):
         check_regular(args.mesh, "mesh file", "--mesh", PlanFileError)
-    from vacfix.io.plan_v2 import read_plan as read  # imports the planner: after the cheap checks
+    from vacfix.io.plan_file import read_plan as read  # imports the planner: after the cheap checks
 
     pf = read(plan_file)
     pf.load_record()  # stages.npz checked too (present, the plan's, the right lengths) before any work

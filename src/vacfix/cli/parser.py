@@ -13,12 +13,14 @@ sizes that depend on the part (points of the ray grid, seal rays) by
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import re
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from vacfix import __version__
+from vacfix.access.geometry import ToolSpec
 from vacfix.config import Config
 from vacfix.errors import ConfigError
 from vacfix.inputs.safeyaml import did_you_mean
@@ -36,7 +38,7 @@ FLAG_OF_FIELD = {
     "seal_rays": "--seal-rays", "seal_height_mm": "--seal-height", "seal_ratio": "--seal-ratio",
     "continuity_delta_mm": "--delta", "cell_diagonal_mm": "--cell", "sweep_step_n": "--sweep-step",
     "press_n": "--press", "mu": "--mu", "n_min": "--nmin", "n_max": "--nmax", "footprint_mm": "--footprint",
-    "time_limit_s": "--time-limit", "table_z_mm": "--table-z", "profile": "--profile", "model": "--model",
+    "time_limit_s": "--time-limit", "search_budget": "--search-budget", "table_z_mm": "--table-z", "profile": "--profile",
     "hull": "--hull", "spacing": "--spacing", "continuity_neighbors": "--continuity-neighbors",
 }
 """Config fields and the flags that set them (messages name the flag)."""
@@ -190,7 +192,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--model", choices=["area", "point"], default=None,
                    help="replaced by --profile: point means --profile paper, area --profile default")
     g.add_argument("--mu", type=number("--mu", 0, 10, fix=f"a friction coefficient, e.g. {d.mu:g}"), default=d.mu,
-                   help=f"friction coefficient for the area model [{d.mu}]")
+                   help=f"friction coefficient of the balloon on the part (judge, LP bound, MuJoCo) [{d.mu}]")
     g.add_argument("--nmin", type=number("--nmin", 1, 4, integer=True), default=d.n_min, help=f"fewest modules [{d.n_min}]")
     g.add_argument("--nmax", type=number("--nmax", 1, 4, integer=True), default=d.n_max, help=f"most modules (up to 4) [{d.n_max}]")
     g.add_argument("--cell", type=number("--cell", 0, 1e5, lo_open=True, unit="mm"), default=d.cell_diagonal_mm, metavar="MM",
@@ -207,9 +209,19 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
                    help="table height in the posed frame [lowest contact at mid-stroke]")
     g.add_argument("--search-budget", type=number("--search-budget", 1, 1e12, integer=True, fix="e.g. 4000000"),
                    default=None, metavar="N",
-                   help="work per n before candidates are thinned: candidate pairs walked by the exact 3-module "
-                        "search (25x as many pairs for 2 modules), configurations scored by numpy for 4 [4,000,000]")
+                   help="stop each n-module search after N node tuples (the same point on any machine, unlike "
+                        "--time-limit; with --time-limit 0 the budget alone stops it) [no budget]")
     g.add_argument("--no-report", action="store_true", help="write plan.json and Table I only (no figures, cell sheet or report.html)")
+    t = ToolSpec()
+    a = p.add_argument_group("access (the modules' columns and bases, the table, the screwdriver; docs/access.md)")
+    a.add_argument("--table", type=numbers("--table", 4, what=" X0,Y0,X1,Y1 in mm (posed frame)"), metavar="X0,Y0,X1,Y1",
+                   help="the table's usable rectangle: every base must lie on it [unbounded]")
+    a.add_argument("--tool-diameter", type=number("--tool-diameter", 0, 1e4, lo_open=True, unit="mm"), default=t.diameter_mm,
+                   metavar="MM", help=f"screwdriver body diameter, kept clear of the modules [{t.diameter_mm:g}]")
+    a.add_argument("--tool-length", type=number("--tool-length", 0, 1e5, lo_open=True, unit="mm"), default=t.length_mm,
+                   metavar="MM", help=f"screwdriver body length behind the screw [{t.length_mm:g}]")
+    a.add_argument("--no-access", action="store_true",
+                   help="plan collision-blind (report the collisions, do not avoid them), as the paper profile does")
 
 
 def add_output_options(p: argparse.ArgumentParser, default: str | None) -> None:
@@ -286,6 +298,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace an --out folder that lacks vacfix's marker but holds only vacfix's files")
     add_common(p)
     p.set_defaults(func=c.cmd_simulate)
+
+    p = sub.add_parser("batch", help="plan a whole catalogue of parts on Dask: a local cluster, or --scheduler (needs vacfix[batch])")
+    p.add_argument("catalog", help="YAML or CSV catalogue (one row per part), or a folder of PART.stl + PART.screws.yaml pairs")
+    p.add_argument("--workers", type=number("--workers", 1, 1024, integer=True), metavar="N",
+                   help="worker processes of the local Dask cluster [one per core]")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask scheduler (tcp://host:8786) instead")
+    add_pipeline_options(p)
+    add_plan_options(p)
+    add_output_options(p, None)
+    p.set_defaults(func=c.cmd_batch)
 
     p = sub.add_parser("demo", help="plan the bundled example casing (writes vacfix-demo/)")
     add_part_options(p)
@@ -415,21 +437,19 @@ def plan_config_from_args(args: argparse.Namespace, warn: Callable[[str], None] 
         table_z_mm=args.table_z,
         profile=profile or "default",
         time_limit_s=float(args.time_limit),
+        search_budget=getattr(args, "search_budget", None),
     )
 
 
-def search_kwargs(args: argparse.Namespace, plan_function: Callable[..., Any], warn: Callable[[str], None]) -> dict[str, Any]:
-    """Keyword arguments of :func:`vacfix.plan.plan` for the search: ``--search-budget`` only when given,
-    and only while the planner still takes it (it is being replaced by --time-limit)."""
-    import inspect
+def access_from_args(args: argparse.Namespace, cup: Any) -> Any:
+    """The access settings of ``--table``, ``--tool-*`` and ``--no-access``, the module from the cup file."""
+    from vacfix.access import AccessSettings, Table, module_for_cup
 
-    budget = getattr(args, "search_budget", None)
-    if budget is None:
-        return {}
-    if "search_budget" not in inspect.signature(plan_function).parameters:
-        warn("--search-budget is no longer used: the search runs to --time-limit (0 = to proof)")
-        return {}
-    return {"search_budget": budget}
+    table = Table(*args.table) if getattr(args, "table", None) else Table()
+    tool = dataclasses.replace(ToolSpec(), diameter_mm=float(args.tool_diameter), length_mm=float(args.tool_length))
+    where = f"cup file '{args.cup}'" if str(getattr(args, "cup", "")).lower() != cup.name.lower() else f"cup {cup.name!r}"
+    module = module_for_cup(cup, cup.module, f"{where}, module")
+    return AccessSettings(module=module, table=table, tool=tool, constrain=not args.no_access)
 
 
 def density_warning(args: argparse.Namespace) -> str | None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +36,9 @@ class CupModel:
     balloon the tool has fully compressed, as the paper observes. Measure yours."""
     stiffness_tangential_n_mm: float = 15.0
     """Its tangential (shear) stiffness (N/mm); assumed, half the normal one."""
+    module: dict[str, Any] | None = field(default=None, compare=False, hash=False)
+    """The cup file's ``module:`` section (column and base solids, see
+    :func:`vacfix.access.module_for_cup`, which checks it); None: SGB-10's."""
 
     def __post_init__(self) -> None:
         for key in ("radius_mm", "f_max_n", "footprint_mm", "base_size_mm", "stiffness_normal_n_mm", "stiffness_tangential_n_mm"):
@@ -63,6 +66,7 @@ CATALOGUE: dict[str, CupModel] = {"sgb10": SGB10}
 
 
 CUP_FILE_KEYS = tuple(CupModel.__dataclass_fields__)
+NUMBER_KEYS = tuple(k for k in CUP_FILE_KEYS if k not in ("name", "module"))
 LIMITS: dict[str, tuple[float, float, bool]] = {
     "radius_mm": (0.0, 500.0, True),
     "f_max_n": (0.0, 1e5, True),
@@ -126,8 +130,13 @@ def cup_from_dict(data: Any, source: str, default_name: str = "cup") -> CupModel
         raise CupModelError(f"{source}: name must be text, got {short(name)}")
     values: dict[str, Any] = {"name": str(name).strip()}
     for field_name, value in data.items():
-        if field_name == "name":
+        if field_name in ("name", "module"):
             continue
         lo, hi, lo_open = LIMITS[field_name]
         values[field_name] = number(value, source, field_name, CupModelError, lo=lo, hi=hi, lo_open=lo_open)
-    return CupModel(**values)
+    module = data.get("module")
+    if module is not None and not isinstance(module, dict):
+        raise CupModelError(f"{source}: 'module' must be a mapping (column and base sizes, docs/access.md), got {short(module)}")
+    # The section's keys and values are checked where the solids are built (vacfix.access.module_for_cup),
+    # before any work: inputs/ knows nothing of the module's geometry.
+    return CupModel(**values, module=None if module is None else dict(module))
