@@ -45,7 +45,7 @@ def _plan_example(folder: Path, profile: str) -> None:
     import vacfix
     from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
     from vacfix.inputs.cups import CupModel
-    from vacfix.io.plan_v2 import write_plan_files
+    from vacfix.io.plan_file import write_plan_files
     from vacfix.pipeline import plan
 
     p = plan(CASING_MESH, CASING_SCREWS, mass_kg=CASING_MASS_KG, cup=CupModel(**CUP), config=vacfix.Config(time_limit_s=4, profile=profile))
@@ -55,7 +55,7 @@ def _plan_example(folder: Path, profile: str) -> None:
 def _child(plan_dir: str, out_dir: str, with_mesh: bool) -> dict[str, Any]:
     """Runs in the subprocess: the timed calls."""
     t0 = time.perf_counter()
-    from vacfix.io.plan_v2 import read_plan
+    from vacfix.io.plan_file import read_plan
 
     pf = read_plan(plan_dir)
     t1, c1 = time.perf_counter(), time.process_time()

@@ -27,7 +27,7 @@ def main() -> int:
     import vacfix
     from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
     from vacfix.inputs.cups import CupModel
-    from vacfix.io.plan_v2 import read_plan, write_plan_files
+    from vacfix.io.plan_file import read_plan, write_plan_files
     from vacfix.pipeline import plan
     from vacfix.report import load_plan_mesh, write_report_files
 

@@ -66,14 +66,14 @@ def test_an_os_error_outside_the_output_folder_is_exit_2(tmp_path, monkeypatch, 
 
 
 def test_a_plan_file_error_from_the_reader_is_exit_2(tmp_path, monkeypatch, capsys):
-    import vacfix.io.plan_v2 as plan_v2
+    import vacfix.io.plan_file as plan_file
 
     (tmp_path / "plan.json").write_text("{}")
 
     def damaged(path):
         raise PlanFileError(f"'{path}': inputs.mesh.transform must be a 4x4 matrix, got 2x2: re-run `vacfix plan`")
 
-    monkeypatch.setattr(plan_v2, "read_plan", damaged)
+    monkeypatch.setattr(plan_file, "read_plan", damaged)
     assert main(["report", str(tmp_path / "plan.json"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "inputs.mesh.transform must be a 4x4 matrix" in err

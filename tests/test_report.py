@@ -19,7 +19,7 @@ from vacfix.errors import PlanFileError
 from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
 from vacfix.inputs.cups import CupModel
 from vacfix.inputs.screws import Screw
-from vacfix.io.plan_v2 import read_plan, write_plan_files
+from vacfix.io.plan_file import read_plan, write_plan_files
 from vacfix.pipeline import plan
 from vacfix.report import load_plan_mesh, part_footprint, write_report_files
 from vacfix.report.cellsheet import FIELDS, fig_cell_sheet

@@ -112,16 +112,16 @@ def test_same_plan_across_hash_seeds_and_thread_counts(tmp_path):
 def test_face_and_screw_order_do_not_change_the_choice(tmp_path, casing_part):
     from vacfix.config import Config
     from vacfix.inputs.screws import load_screws
-    from vacfix.plan import plan
+    from vacfix.pipeline import plan
 
     screws = load_screws(CASING_SCREWS).screws
-    cfg = Config(area_shortlist=8)
-    ref = plan(casing_part, screws, config=cfg, search_budget=200_000)
+    cfg = Config(time_limit_s=0, search_budget=20_000)
+    ref = plan(casing_part, screws, config=cfg)
     mesh = casing_part.mesh.copy()
     mesh.faces = mesh.faces[np.random.default_rng(3).permutation(len(mesh.faces))]
     # The posed copy has lost the file's zero-area slivers, so it is judged open and would take the
     # surface centroid; give it the same COM, so only the orders differ.
-    other = plan(load_mesh(mesh, mass_kg=1.19, com=casing_part.com), list(reversed(screws)), config=cfg, search_budget=200_000)
+    other = plan(load_mesh(mesh, mass_kg=1.19, com=casing_part.com), list(reversed(screws)), config=cfg)
     assert other.chosen_n == ref.chosen_n
     np.testing.assert_allclose(other.chosen.points, ref.chosen.points)
 
@@ -149,7 +149,7 @@ def test_random_triangle_soups_raise_only_vacfix_errors(seed, n_tri, scale):
 def test_random_shapes_with_holes_plan_or_fail_cleanly(seed, holes, sphere):
     from vacfix.config import Config
     from vacfix.inputs.screws import Screw
-    from vacfix.plan import plan
+    from vacfix.pipeline import plan
 
     rng = np.random.default_rng(seed)
     if sphere:
@@ -165,7 +165,7 @@ def test_random_shapes_with_holes_plan_or_fail_cleanly(seed, holes, sphere):
     top = float(mesh.bounds[1, 2])
     screws = [Screw(id=str(k), position=np.array([*rng.uniform(-20, 20, 2), top]), axis=np.array([0, 0, -1.0])) for k in range(2)]
     try:
-        result = plan(mesh, screws, mass_kg=float(rng.uniform(0.1, 2.0)), config=Config(n_max=3, area_shortlist=3), search_budget=20_000)
+        result = plan(mesh, screws, mass_kg=float(rng.uniform(0.1, 2.0)), config=Config(n_max=3, time_limit_s=0, search_budget=5_000))
     except VacfixError:
         return
     counts = list(result.record.counts().values())

@@ -55,7 +55,7 @@ def test_the_old_names_still_import_from_scene():
 @pytest.fixture(scope="module")
 def demo_plan_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim") / "demo"
-    assert main(["demo", "--out", str(out), "--quiet", "--no-report", "--search-budget", "200000"]) == 0
+    assert main(["demo", "--out", str(out), "--quiet", "--no-report", "--time-limit", "0", "--search-budget", "20000"]) == 0
     return out
 
 
@@ -110,10 +110,13 @@ def test_without_mujoco_the_command_says_how_to_get_it(demo_plan_dir, monkeypatc
 
 
 def test_scene_xml_from_plan_is_valid(demo_plan_dir):
-    data = json.loads((demo_plan_dir / "plan.json").read_text())
-    xml = scene_xml(scene_from_plan(data), SimParams())
+    from vacfix.io.plan_file import read_plan
+
+    pf = read_plan(demo_plan_dir)
+    xml = scene_xml(scene_from_plan(pf), SimParams())
     model = mujoco.MjModel.from_xml_string(xml)
-    n = data["plan"]["n"]
+    assert pf.chosen_n is not None
+    n = pf.chosen_n
     assert model.ngeom >= (SimParams().ring_spheres + 1) * n
     assert model.npair == SimParams().ring_spheres * n  # only the rings touch the part
     assert model.nbody == 2 + n  # world, part, one sprung pad per cup

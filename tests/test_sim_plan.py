@@ -15,7 +15,7 @@ from vacfix.config import Config  # noqa: E402
 from vacfix.errors import ConfigError  # noqa: E402
 from vacfix.inputs.cups import CupModel  # noqa: E402
 from vacfix.inputs.screws import Screw  # noqa: E402
-from vacfix.io.plan_v2 import MeshInfo, PlanFile  # noqa: E402
+from vacfix.io.plan_file import MeshInfo, PlanFile  # noqa: E402
 from vacfix.models.loads import screw_loads  # noqa: E402
 from vacfix.results import Configuration, Module  # noqa: E402
 from vacfix.search.exact import SearchOutcome  # noqa: E402

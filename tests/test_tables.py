@@ -51,19 +51,3 @@ def test_latex_escapes_the_specials():
 def test_shape_mismatch_is_a_programming_error():
     with pytest.raises(ValueError):
         table1_csv(["a"], [[1.0]], [2])
-
-
-def test_same_bytes_as_the_writers_in_plan_file(casing_part):
-    from vacfix.config import Config
-    from vacfix.examples import CASING_SCREWS
-    from vacfix.io import plan_file
-    from vacfix.plan import plan
-
-    if not hasattr(plan_file, "table1_rows"):
-        pytest.skip("plan_file.py now calls report/tables.py itself")
-    result = plan(casing_part, CASING_SCREWS, config=Config(n_max=2))
-    ids, rows, blocks = plan_file.table1_rows(result)
-    press, f_max = result.config.press_n, result.cup.f_max_n
-    assert table1_csv(ids, rows, blocks) == plan_file.table1_csv(result)
-    assert table1_markdown(ids, rows, blocks, press, f_max) == plan_file.table1_markdown(result)
-    assert table1_latex(ids, rows, blocks, press) == plan_file.table1_latex(result)

@@ -13,8 +13,6 @@ so the package's own start-up is kept to those).
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
@@ -38,8 +36,10 @@ if TYPE_CHECKING:
     from vacfix.inputs.cups import SGB10, CupModel, load_cup
     from vacfix.inputs.mesh import PosedMesh, load_mesh
     from vacfix.inputs.screws import Screw, ScrewFile, load_screws
-    from vacfix.io.plan_file import load_plan
-    from vacfix.plan import Configuration, Module, Plan, ScrewVerdict, plan
+    from vacfix.io.folder import save_plan
+    from vacfix.io.plan_file import PlanFile, read_plan
+    from vacfix.pipeline import plan
+    from vacfix.results import Configuration, Module, Plan, ScrewVerdict
 
 _LAZY = {
     "Config": "vacfix.config",
@@ -54,12 +54,14 @@ _LAZY = {
     "Screw": "vacfix.inputs.screws",
     "ScrewFile": "vacfix.inputs.screws",
     "load_screws": "vacfix.inputs.screws",
-    "load_plan": "vacfix.io.plan_file",
-    "Configuration": "vacfix.plan",
-    "Module": "vacfix.plan",
-    "Plan": "vacfix.plan",
-    "ScrewVerdict": "vacfix.plan",
-    "plan": "vacfix.plan",
+    "read_plan": "vacfix.io.plan_file",
+    "PlanFile": "vacfix.io.plan_file",
+    "save_plan": "vacfix.io.folder",
+    "Configuration": "vacfix.results",
+    "Module": "vacfix.results",
+    "Plan": "vacfix.results",
+    "ScrewVerdict": "vacfix.results",
+    "plan": "vacfix.pipeline",
 }
 """Public name -> the module it is imported from on first use."""
 
@@ -77,17 +79,6 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-class _Package(types.ModuleType):
-    """Keeps ``vacfix.plan`` the function when the submodule of the same name is imported."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "plan" and isinstance(value, types.ModuleType) and hasattr(value, "plan"):
-            value = value.plan
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
-
 __all__ = [
     "SGB10",
     "Config",
@@ -100,6 +91,7 @@ __all__ = [
     "NoCandidates",
     "OutputError",
     "Plan",
+    "PlanFile",
     "PlanFileError",
     "PosedMesh",
     "Screw",
@@ -113,7 +105,8 @@ __all__ = [
     "find_candidates",
     "load_cup",
     "load_mesh",
-    "load_plan",
     "load_screws",
     "plan",
+    "read_plan",
+    "save_plan",
 ]

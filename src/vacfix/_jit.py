@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+_njit: Any
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("VACFIX_NO_NUMBA"):
         raise ImportError("disabled by VACFIX_NO_NUMBA")
@@ -29,6 +30,5 @@ def jit(func: F) -> F:
     """Compile ``func`` with numba (nopython, cached) if available."""
     if _njit is None:
         return func
-    compiled: F = _njit(cache=True, nogil=True)(func)
-    return compiled
+    return cast(F, _njit(cache=True, nogil=True)(func))
 

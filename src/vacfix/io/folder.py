@@ -31,7 +31,7 @@ def write_table1(folder: Path, pf: object) -> None:
 def write_plan_folder(folder: Path, plan: Plan, report: bool = True, progress: Progress | None = None) -> list[str]:
     """plan.json and stages.npz, Table I, stages.ply and (with ``report``) the figures, the cell sheet
     and report.html into an (empty, temporary) folder. Returns the names written, for people."""
-    from vacfix.io.plan_v2 import read_plan, write_plan_files
+    from vacfix.io.plan_file import read_plan, write_plan_files
     from vacfix.io.stages import write_stage_ply
 
     say = progress or (lambda _m: None)

@@ -1,6 +1,6 @@
 """Figures, cell sheet and report.html, all redrawn from a read plan (plan.json + stages.npz) and the mesh.
 
-    pf = vacfix.io.plan_v2.read_plan(folder)
+    pf = vacfix.io.plan_file.read_plan(folder)
     vertices, faces = load_plan_mesh(pf)
     write_report_files(pf, out_folder, vertices, faces)
 """
@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import MeshError, PlanFileError
-from vacfix.io.plan_v2 import PlanFile
+from vacfix.io.plan_file import PlanFile
 from vacfix.report.data import Footprint, PlanView, footprint_from_mesh, footprint_from_record
 
 
@@ -60,7 +60,7 @@ def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64]
     """Figures (PNG, and PDF where vector), cell sheet (PDF, PNG, CSV) and report.html (with the MuJoCo check, if given) into folder.
 
     Args:
-        pf: the read plan (:func:`vacfix.io.plan_v2.read_plan`); its stage record is loaded from beside it.
+        pf: the read plan (:func:`vacfix.io.plan_file.read_plan`); its stage record is loaded from beside it.
         folder: where to write (it must exist).
         vertices, faces: the posed mesh (:func:`load_plan_mesh`); None draws the footprint from the rays and
             leaves the mesh out of the 3D view.

@@ -1,6 +1,6 @@
 """What the figures, the cell sheet and report.html draw from: a read plan, its stage record, the part's footprint.
 
-:class:`PlanView` is built from the typed :class:`~vacfix.io.plan_v2.PlanFile`
+:class:`PlanView` is built from the typed :class:`~vacfix.io.plan_file.PlanFile`
 (never from a raw dict) and the stage record beside it; :class:`Footprint`
 is the outline of the part's XY projection, from the mesh (or, without a
 mesh, from the step-1 rays that hit it).
@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from vacfix.candidates.record import STAGES, StageRecord
 from vacfix.candidates.seat import Seats
 from vacfix.inputs.cups import CupModel
-from vacfix.io.plan_v2 import PlanFile
+from vacfix.io.plan_file import PlanFile
 from vacfix.results import Configuration
 
 MODEL_TITLES = {"compliance": "compliance model", "lp": "LP bound", "point": "point model"}

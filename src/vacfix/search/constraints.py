@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
@@ -95,114 +94,6 @@ def iter_configurations(ok: NDArray[np.bool_], n: int, chunk: int = 200_000) -> 
             buf, size = [], 0
     if buf:
         yield np.concatenate(buf)
-
-
-def brute_force_configurations(ok: NDArray[np.bool_], n: int) -> NDArray[np.int64]:
-    """All pairwise-compatible n-subsets by itertools (the test oracle)."""
-    rows = [
-        combo
-        for combo in combinations(range(ok.shape[0]), n)
-        if all(ok[a, b] for a, b in combinations(combo, 2))
-    ]
-    return np.array(rows, dtype=np.int64).reshape(-1, n)
-
-
-# --- the geometric stability test -------------------------------------------------
-
-
-def _segment_distance(c: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M,) distance from point c (2,) to segments a-b (M, 2)."""
-    ab = b - a
-    t = np.einsum("ij,ij->i", c - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    t = np.clip(t, 0.0, 1.0)
-    proj = a + t[:, None] * ab
-    return np.hypot(*(c - proj).T)
-
-
-def polygon_signed_distance(c: NDArray[np.float64], xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M,) signed XY distance from c to the convex hull of each row of xy (M, n, 2).
-
-    Positive inside, negative outside. Rows with fewer than three non-collinear
-    points are treated as segments (distance is then never positive).
-    """
-    m, n = xy.shape[:2]
-    if n == 1:
-        return -np.hypot(*(xy[:, 0] - c).T)
-    if n == 2:
-        return -_segment_distance(c, xy[:, 0], xy[:, 1])
-    # Distance to the boundary: min over all edges between members (hull edges are among them).
-    pairs = list(combinations(range(n), 2))
-    dist = np.full(m, np.inf)
-    for a, b in pairs:
-        dist = np.minimum(dist, _segment_distance(c, xy[:, a], xy[:, b]))
-    inside = _inside_hull(c, xy)
-    return np.where(inside, dist, -dist)
-
-
-def _inside_hull(c: NDArray[np.float64], xy: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """(M,) whether c lies strictly inside the convex hull of each row (M, n, 2), n = 3 or 4."""
-    n = xy.shape[1]
-    inside = np.zeros(xy.shape[0], dtype=bool)
-    # Inside the hull of n points <=> inside some triangle of them.
-    for tri in combinations(range(n), 3):
-        p = xy[:, list(tri)]
-        d = [
-            (p[:, (k + 1) % 3, 0] - p[:, k, 0]) * (c[1] - p[:, k, 1])
-            - (p[:, (k + 1) % 3, 1] - p[:, k, 1]) * (c[0] - p[:, k, 0])
-            for k in range(3)
-        ]
-        pos = (d[0] > 0) & (d[1] > 0) & (d[2] > 0)
-        neg = (d[0] < 0) & (d[1] < 0) & (d[2] < 0)
-        inside |= pos | neg
-    return inside
-
-
-def hull_margin(
-    com_xy: NDArray[np.float64], xy: NDArray[np.float64], radius: float, rule: str = "disks"
-) -> NDArray[np.float64]:
-    """(M,) signed distance (mm) from the COM to the support region's boundary, positive inside.
-
-    ``rule="disks"``: the region is the convex hull of the contact disks of
-    the given radius, i.e. the points' hull grown by r: margin = r + sd.
-    ``rule="offsets"``: the paper's construction, the hull of p ± r·n where n
-    is the XY unit normal of each segment between two contacts (for two
-    contacts: the band without its round ends).
-    """
-    c = np.asarray(com_xy, dtype=np.float64)
-    if rule == "disks":
-        return radius + polygon_signed_distance(c, xy)
-    m, n = xy.shape[:2]
-    pts = []
-    for a, b in combinations(range(n), 2):
-        d = xy[:, b] - xy[:, a]
-        nrm = np.column_stack([-d[:, 1], d[:, 0]]) / np.maximum(np.hypot(*d.T), 1e-300)[:, None]
-        for p in (xy[:, a], xy[:, b]):
-            pts += [p + radius * nrm, p - radius * nrm]
-    v = np.stack(pts, axis=1)  # (M, 4 * pairs, 2)
-    return _hull_signed_distance_general(c, v)
-
-
-def _hull_signed_distance_general(c: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Signed distance from c to the convex hull of each row of v (M, K, 2) via half-planes."""
-    m, k = v.shape[:2]
-    out = np.empty(m)
-    from scipy.spatial import ConvexHull, QhullError
-
-    for row in range(m):
-        try:
-            hull = ConvexHull(v[row])
-        except QhullError:
-            out[row] = -math.inf
-            continue
-        eq = hull.equations  # a x + b y + d <= 0 inside, (a, b) unit
-        s = eq[:, :2] @ c + eq[:, 2]
-        if np.all(s <= 0):
-            out[row] = float(-s.max())
-        else:
-            verts = v[row][hull.vertices]
-            nxt = np.roll(verts, -1, axis=0)
-            out[row] = -float(_segment_distance(c, verts, nxt).min())
-    return out
 
 
 # --- compiled: the exact margin of one configuration (the search's leaves and the report) ---

@@ -23,6 +23,29 @@ from scipy.spatial import ConvexHull, QhullError
 from vacfix.config import G
 
 
+def _affine(slope: float, offset: float) -> Callable[[float], float]:
+    return lambda f: slope * f + offset
+
+
+def _cup_limits(w0: NDArray[np.float64], w1: NDArray[np.float64], radius: float, mu: float,
+                f_max: float) -> list[Callable[[float], float]]:
+    """One cup's pull-off, peel and slide/twist margins as functions of the press (positive: past it)."""
+
+    def pull(f: float) -> float:
+        w = w0 + f * w1
+        return float(-(w[2] + f_max))
+
+    def peel(f: float) -> float:
+        w = w0 + f * w1
+        return float(np.hypot(w[3], w[4]) - radius / 2 * (w[2] + f_max))
+
+    def slide(f: float) -> float:
+        w = w0 + f * w1
+        return float(np.hypot(w[0], w[1]) + abs(w[5]) / radius - mu * (w[2] + f_max))
+
+    return [pull, peel, slide]
+
+
 def _skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -98,17 +121,10 @@ def compliance_thresholds(
     out = []
     for w0, w1 in loads(scene):
         u0, u1 = np.linalg.solve(k, w0), np.linalg.solve(k, w1)
-        fns: list[Callable[[float], float]] = [
-            lambda f, u1=u1: f * float(np.linalg.norm(u1[:3])) - move_tol,
-            lambda f, u1=u1: f * math.degrees(float(np.linalg.norm(u1[3:]))) - tilt_tol_deg,
-        ]
+        fns: list[Callable[[float], float]] = [_affine(float(np.linalg.norm(u1[:3])), -move_tol),
+                                               _affine(math.degrees(float(np.linalg.norm(u1[3:]))), -tilt_tol_deg)]
         for g in gs:
-            def wrench(f: float, g: NDArray[np.float64] = g, u0: NDArray[np.float64] = u0, u1: NDArray[np.float64] = u1) -> NDArray[np.float64]:
-                result: NDArray[np.float64] = -d @ g @ (u0 + f * u1)
-                return result
-            fns.append(lambda f, w=wrench: -(w(f)[2] + f_max))
-            fns.append(lambda f, w=wrench: float(np.hypot(*w(f)[3:5])) - radius / 2 * (w(f)[2] + f_max))
-            fns.append(lambda f, w=wrench: float(np.hypot(*w(f)[:2])) + abs(w(f)[5]) / radius - mu * (w(f)[2] + f_max))
+            fns += _cup_limits(-d @ g @ u0, -d @ g @ u1, radius, mu, f_max)
         out.append(min(first_exit(fn) for fn in fns))
     return out
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix.io.plan_v2 import PlanFile
+from vacfix.io.plan_file import PlanFile
 from vacfix.sim.run import PressLoad, Segment, Simulator, default_params
 from vacfix.sim.scene import MM, Scene, SimParams, scene_from_plan
 

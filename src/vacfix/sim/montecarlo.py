@@ -221,7 +221,7 @@ def monte_carlo(points: NDArray[np.float64], normals: NDArray[np.float64], mass_
 def monte_carlo_plan(plan: Any, uset: UncertaintySet, n_draws: int, *, n: int | None = None, seed: int | None = 0,
                      mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None, params: SimParams | None = None,
                      progress: Callable[[str], None] | None = None) -> MonteCarloResult:
-    """:func:`monte_carlo` on configuration n (default: the chosen one) of a plan read by :func:`vacfix.io.plan_v2.read_plan`.
+    """:func:`monte_carlo` on configuration n (default: the chosen one) of a plan read by :func:`vacfix.io.plan_file.read_plan`.
 
     The inertia comes from the mesh (solid if watertight, else a shell) when given, else from the bounding box, as
     :func:`vacfix.sim.scene.scene_from_plan` does; mu and the tolerances from the plan's config unless ``params`` says.

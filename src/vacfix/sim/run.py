@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
-from vacfix.io.plan_v2 import PlanFile
+from vacfix.io.plan_file import PlanFile
 from vacfix.results import Configuration
 from vacfix.sim.scene import MM, Scene, SimParams, require_mujoco, ring_sphere_names, scene_from_plan, scene_xml
 

@@ -91,7 +91,7 @@ from numpy.typing import NDArray
 
 from vacfix.errors import ConfigError
 from vacfix.inputs.cups import CupModel
-from vacfix.io.plan_v2 import PlanFile
+from vacfix.io.plan_file import PlanFile
 
 MM = 1e-3
 """Metres per millimetre."""
