@@ -6,13 +6,17 @@
 
 Rows:
 
-- **plan**: the bundled example planned by ``vacfix.pipeline.plan`` (today's
-  planner, no checks) and by ``plan_with_access`` (the same stages with the
-  checks), the CLI's 10 s search limit, wall time from the posed mesh to the
-  chosen plan, median of the repeats; the ratio is the issue's target (<= 1.5x).
-  The search is stopped by its time limit in both, so the ratio is mostly the
-  checks' own cost over a plan of fixed search time; a second row runs the
-  2-module plan only, whose search is cut at 2 s.
+- **plan**: the bundled example planned by ``vacfix.pipeline.plan`` collision-blind
+  (``access=AccessSettings(constrain=False)``, ``--no-access``: the checks are run
+  and reported, not avoided) and with the access constraints (the default), a 10 s
+  search limit, wall time from the posed mesh to the chosen plan, median of the
+  repeats. Both run the checks, so the issue's target (<= 1.5x) is measured on the
+  constrained plan as its wall time over the same plan less its access stages
+  (``plan.timings["access"]``, the per-candidate filters, and
+  ``plan.timings["access_checks"]``, the best configurations' checks): the
+  checks' own cost. The search is stopped by its time limit, so that ratio is the
+  checks' cost over a plan of fixed search time; a second row runs 2 modules
+  only, whose search is cut at 2 s.
 - **checks**: the per-candidate filters (cup, column, base, table, every screw's
   tool against the part and against each candidate's module) and the check of one
   configuration, on each mesh: the example, the example subdivided to ~740k faces,
@@ -41,7 +45,7 @@ MESHES = REPO.parent / "shared" / "meshes"
 
 
 def _plan_row(repeats: int, n_max: int, time_limit_s: float) -> dict[str, Any]:
-    from vacfix.access.planner import plan_with_access
+    from vacfix.access import AccessSettings
     from vacfix.config import Config
     from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
     from vacfix.inputs.mesh import load_mesh
@@ -49,21 +53,25 @@ def _plan_row(repeats: int, n_max: int, time_limit_s: float) -> dict[str, Any]:
 
     part = load_mesh(CASING_MESH, mass_kg=CASING_MASS_KG)
     cfg = Config(n_min=2, n_max=n_max, time_limit_s=time_limit_s)
-    plan_with_access(part, CASING_SCREWS, config=cfg.replace(time_limit_s=0.5))  # compile and warm caches
-    plan(part, CASING_SCREWS, config=cfg.replace(time_limit_s=0.5))
+    blind_settings = AccessSettings(constrain=False)
+    plan(part, CASING_SCREWS, config=cfg.replace(time_limit_s=0.5))  # compile and warm caches
+    plan(part, CASING_SCREWS, config=cfg.replace(time_limit_s=0.5), access=blind_settings)
     times: dict[str, list[float]] = {"blind": [], "checked": []}
     stages: dict[str, dict[str, float]] = {}
     for _ in range(repeats):
         t0 = time.perf_counter()
-        blind = plan(part, CASING_SCREWS, config=cfg)
+        blind = plan(part, CASING_SCREWS, config=cfg, access=blind_settings)
         times["blind"].append(time.perf_counter() - t0)
         stages["blind"] = dict(blind.timings)
         t0 = time.perf_counter()
-        ap = plan_with_access(part, CASING_SCREWS, config=cfg)
+        checked = plan(part, CASING_SCREWS, config=cfg)
         times["checked"].append(time.perf_counter() - t0)
-        stages["checked"] = dict(ap.plan.timings)
+        stages["checked"] = dict(checked.timings)
+        times.setdefault("access", []).append(checked.timings.get("access", 0.0) + checked.timings.get("access_checks", 0.0))
     b, c = statistics.median(times["blind"]), statistics.median(times["checked"])
-    return {"row": "plan", "n_max": n_max, "time_limit_s": time_limit_s, "blind_s": b, "checked_s": c, "ratio": c / b,
+    a = statistics.median(times["access"])
+    return {"row": "plan", "n_max": n_max, "time_limit_s": time_limit_s, "blind_s": b, "checked_s": c, "access_s": a,
+            "ratio": c / max(c - a, 1e-9), "blind_ratio": c / b,
             "repeats": repeats, "stages_blind": stages["blind"], "stages_checked": stages["checked"], "all": times}
 
 
@@ -121,13 +129,14 @@ def rows(quick: bool) -> list[dict[str, Any]]:
 def table(results: list[dict[str, Any]]) -> str:
     lines = []
     plans = [r for r in results if r["row"] == "plan"]
-    lines += ["| example plan | today's planner [s] | with the checks [s] | ratio | target | filters [s] | configuration checks [s] | searches [s] |",
+    lines += ["| example plan | collision-blind [s] | with the constraints [s] | with / without its checks | target | filters [s] | "
+              "configuration checks [s] | searches blind / constrained [s] |",
               "|---|---:|---:|---:|---|---:|---:|---:|"]
     for r in plans:
         sb, sc = r["stages_blind"], r["stages_checked"]
         lines.append(
             f"| 2-{r['n_max']} modules, {r['time_limit_s']:g} s search limit, median of {r['repeats']} | {r['blind_s']:.2f} | {r['checked_s']:.2f} | "
-            f"{r['ratio']:.2f}x | <= 1.5x: {'met' if r['ratio'] <= 1.5 else '**missed**'} | {sc.get('access_filters', 0.0):.3f} | "
+            f"{r['ratio']:.2f}x | <= 1.5x: {'met' if r['ratio'] <= 1.5 else '**missed**'} | {sc.get('access', 0.0):.3f} | "
             f"{sc.get('access_checks', 0.0):.3f} | {sum(v for k, v in sb.items() if k.startswith('search')):.2f} / "
             f"{sum(v for k, v in sc.items() if k.startswith('search')):.2f} |")
     lines += ["", "| mesh | faces | candidates | screws | filters [s] | one configuration [s] | kept |", "|---|---:|---:|---:|---:|---:|---:|"]

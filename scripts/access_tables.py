@@ -1,21 +1,25 @@
 """Write docs/access.md: per plan, the fixture collisions the checks avoid and each screw's tool access.
 
-    python scripts/access_tables.py                 # every case (about 5 minutes on 2 cores)
-    python scripts/access_tables.py --quick         # the bundled example and the rim plate only
-    python scripts/access_tables.py --time-limit 20
+    python scripts/access_tables.py                    # every case (a few minutes on 2 cores)
+    python scripts/access_tables.py --quick            # the bundled example and the rim plate only
+    python scripts/access_tables.py --budget 1000000   # node budget per search [200,000]
+    python scripts/access_tables.py --time-limit 10    # a time limit instead of the budget
 
-Each case is planned twice with the same settings: collision-blind (what
-``vacfix.plan`` does today) and with the access constraints
-(``vacfix.access.planner.plan_with_access``); both best configurations are then
-checked at their table heights. Cases: a plate with a low rim (the test's part),
+Each case is planned twice by ``vacfix.pipeline.plan`` with the same settings:
+collision-blind (``access=AccessSettings(..., constrain=False)``, the CLI's
+``--no-access``: the checks run and are reported, not avoided) and with the
+access constraints (the default); both chosen configurations are checked at
+their table heights (``plan.chosen.access``). Cases: a plate with a low rim (the test's part),
 the bundled example, the example on a table that ends under it, the example
 with two screws driven from below, and every shared mesh of
-../shared/meshes/cases.yaml. Also draws docs/img/access_rim.png.
+../shared/meshes/cases.yaml. Also draws docs/img/access_rim_blind.png and
+docs/img/access_rim_checked.png.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import json
 import math
@@ -40,16 +44,20 @@ from vacfix.access import (
 )
 from vacfix.access.draw import fig_access_3d, scene_solids
 from vacfix.access.filters import REASON_TITLES, REASONS
-from vacfix.access.planner import AccessPlan, plan_with_access
+from vacfix.access.geometry import MODULE_KEYS
 from vacfix.candidates.raycast import VerticalRayCaster
 from vacfix.config import Config
 from vacfix.examples import CASING_MASS_KG, CASING_MESH, CASING_SCREWS
 from vacfix.inputs.mesh import PosedMesh, load_mesh
 from vacfix.inputs.screws import Screw, load_screws
+from vacfix.pipeline import plan as vacfix_plan
+from vacfix.results import Plan
 from vacfix.search.constraints import cell_of, count_configurations
 
 REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
+BUDGET = 200_000
+"""Node budget per n-module search (with no time limit): reproducible plans."""
 BIT = ToolSpec(bit_length_mm=40.0, bit_diameter_mm=6.0)
 """A screwdriver with a Ø6 mm x 40 mm bit in front of its Ø30 mm body."""
 
@@ -76,18 +84,17 @@ def underside_screws(part: PosedMesh) -> list[Screw]:
     return [Screw(f"U{i}", np.array([x, y, zz]), np.array([0.0, 0.0, 1.0])) for i, ((x, y), zz) in enumerate(zip(xy, z))]
 
 
-def configuration_counts(ap: AccessPlan) -> dict[int, tuple[int, int, int]]:
+def configuration_counts(plan: Plan) -> dict[int, tuple[int, int, int]]:
     """Per n in (2, 3): configurations meeting the pairwise rules (cells, reach) blind, after the
     per-candidate filters, and after the base rule too. (The COM test is not pairwise: not counted.)"""
-    plan = ap.plan
     pts = plan.record.points[plan.record.candidate_index]
     cells = cell_of(pts[:, :2], plan.part.bounds[0][:2], plan.config.cell_side_mm)
     same = (cells[:, None, 0] == cells[None, :, 0]) & (cells[:, None, 1] == cells[None, :, 1])
     ok = ~same & (np.abs(pts[:, None, 2] - pts[None, :, 2]) <= plan.cup.stroke_mm)
     np.fill_diagonal(ok, False)
-    keep = ap.access.keep
+    keep = plan.access.keep
     kept = ok[np.ix_(keep, keep)]
-    apart = kept & ~bases_overlap_matrix(pts[keep, :2], ap.settings.module)
+    apart = kept & ~bases_overlap_matrix(pts[keep, :2], plan.access_settings.module)
     return {n: (count_configurations(ok, n), count_configurations(kept, n), count_configurations(apart, n)) for n in (2, 3)}
 
 
@@ -95,12 +102,17 @@ def fmt(v: float, digits: int = 1) -> str:
     return "∞" if math.isinf(v) else ("—" if math.isnan(v) else f"{v:.{digits}f}")
 
 
-def plan_line(ap: AccessPlan) -> str:
-    c = ap.plan.chosen
-    ch = ap.chosen_check
+def access_s(plan: Plan) -> float:
+    """Wall time of the access checks: the per-candidate filters and the best configurations' checks (s)."""
+    return plan.timings.get("access", 0.0) + plan.timings.get("access_checks", 0.0)
+
+
+def plan_line(plan: Plan) -> str:
+    c = plan.chosen
+    ch = None if c is None else c.access
     if c is None or ch is None:
         return "no configuration"
-    proven = "proven" if ap.plan.searches[c.n].proven else f"gap {fmt(ap.plan.searches[c.n].gap, 2)} N"
+    proven = "proven" if plan.searches[c.n].proven else f"gap {fmt(plan.searches[c.n].gap, 2)} N"
     problems = sorted({p.split(" by ")[0].split(" meets")[0] for m in ch.modules for p in m.problems})
     what = "fits" if not ch.collides else "**collides**: " + "; ".join(problems)
     return f"{c.n} modules, worst screw {fmt(c.worst_threshold, 2)} N ({proven}), {what}"
@@ -108,9 +120,9 @@ def plan_line(ap: AccessPlan) -> str:
 
 def run_case(name: str, part: PosedMesh, screws: list[Screw], cfg: Config, settings: AccessSettings) -> dict[str, Any]:
     t0 = time.perf_counter()
-    blind = plan_with_access(part, screws, config=cfg, settings=settings, constrained=False)
+    blind = vacfix_plan(part, screws, config=cfg, access=dataclasses.replace(settings, constrain=False))
     t1 = time.perf_counter()
-    safe = plan_with_access(part, screws, config=cfg, settings=settings)
+    safe = vacfix_plan(part, screws, config=cfg, access=settings)
     t2 = time.perf_counter()
     print(f"{name}: blind {t1 - t0:.1f} s, with the checks {t2 - t1:.1f} s", flush=True)
     return {"name": name, "blind": blind, "safe": safe, "counts": configuration_counts(safe)}
@@ -129,19 +141,19 @@ def summary_table(results: list[dict[str, Any]]) -> list[str]:
             total, kept, apart = cfg[n]
             removed.append(f"{total - kept:,} + {kept - apart:,} of {total:,}")
         out.append(f"| {r['name']} | {acc.n_candidates:,} | " + " / ".join(str(counts[k]) for k in REASONS[1:]) + f" | {removed[0]} | {removed[1]} | "
-                   f"{plan_line(r['blind'])} | {plan_line(r['safe'])} | {r['safe'].access_s:.2f} |")
+                   f"{plan_line(r['blind'])} | {plan_line(r['safe'])} | {access_s(r['safe']):.2f} |")
     return out
 
 
 def screw_table(r: dict[str, Any]) -> list[str]:
-    ch = r["safe"].chosen_check
-    blind = r["blind"].chosen_check
+    ch = None if r["safe"].chosen is None else r["safe"].chosen.access
+    blind = None if r["blind"].chosen is None else r["blind"].chosen.access
     if ch is None:
         return ["(no configuration)"]
     out = [f"### {r['name']}", "", "| screw | tool reaches it | clearance [mm] | widest tool [mm] | first hit [mm behind the screw] | "
            "with a Ø6 x 40 mm bit | with the planned fixture | collision-blind fixture |", "|---|---|---:|---:|---|---|---|---|"]
-    part = r["safe"].plan.part
-    with_bit = part_access(TriangleSoup.of(part), list(r["safe"].plan.screws), BIT)
+    part = r["safe"].part
+    with_bit = part_access(TriangleSoup.of(part), list(r["safe"].screws), BIT)
     for t, b, w in zip(ch.tools, blind.tools if blind is not None else ch.tools, with_bit):
         bit = "yes" if w.reachable else f"no ({fmt(w.clearance_mm)})"
         first = f"part at {fmt(t.part_first_hit_mm)}" if not t.reachable else "—"
@@ -156,11 +168,10 @@ def draw_rim(r: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     blind, safe = r["blind"], r["safe"]
-    part = safe.plan.part
-    for tag, ap in (("blind", blind), ("checked", safe)):
-        ch = ap.chosen_check
-        assert ch is not None
-        solids = scene_solids(ch, ap.settings.module, list(ap.plan.screws), ap.settings.tool)
+    part = safe.part
+    for tag, p in (("blind", blind), ("checked", safe)):
+        assert p.chosen is not None and p.chosen.access is not None
+        solids = scene_solids(p.chosen.access, p.access_settings.module, list(p.screws), p.access_settings.tool)
         title = ("collision-blind optimum: both columns through the 20 mm rim (red)" if tag == "blind"
                  else "with the checks: the modules stand clear of the rim")
         fig = fig_access_3d(part.mesh.vertices, part.mesh.faces, solids, title)
@@ -171,10 +182,13 @@ def draw_rim(r: dict[str, Any], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the example and the rim plate only")
-    ap.add_argument("--time-limit", type=float, default=10.0, help="search time limit per plan (s), as the CLI's default")
+    ap.add_argument("--budget", type=int, default=BUDGET, help=f"node budget per n-module search, no time limit [{BUDGET:,}]")
+    ap.add_argument("--time-limit", type=float, default=0.0, help="search time limit per plan (s) instead of the budget [0: the budget]")
     ap.add_argument("--bench", type=Path, help="the JSON of `python benchmarks/access_cases.py --json FILE`, for the cost section")
     args = ap.parse_args(argv)
-    cfg = Config(time_limit_s=args.time_limit)
+    cfg = Config(time_limit_s=args.time_limit, search_budget=None) if args.time_limit > 0 else Config(time_limit_s=0, search_budget=args.budget)
+    stop = (f"at the time limit ({args.time_limit:g} s per plan)" if args.time_limit > 0
+            else f"at a node budget of {args.budget:,} node tuples per n-module search (no time limit: the same plans on any machine)")
     settings = AccessSettings(SGB10_MODULE, Table(), ToolSpec())
     casing = load_mesh(CASING_MESH, mass_kg=CASING_MASS_KG)
     casing_screws = list(load_screws(CASING_SCREWS).screws)
@@ -202,11 +216,12 @@ def main(argv: list[str] | None = None) -> int:
         "# Fixture collisions and tool access",
         "",
         "Written by `python scripts/access_tables.py` (the numbers below are from one run on the project's 2-core machine).",
-        "Each case is planned twice with the same search settings: **collision-blind** (what `vacfix.plan` does today) and",
-        "**with the checks** (`vacfix.access.planner.plan_with_access`: the per-candidate filters before the search, the",
-        "base-overlap rule in it, the table height centred in the admissible interval); both best configurations are then",
-        "checked at their table heights. Searches stop at the time limit (10 s per plan, as the CLI) unless marked proven,",
-        "so two runs can differ a little where a gap is shown.",
+        "Each case is planned twice by `vacfix.pipeline.plan` with the same search settings: **collision-blind**",
+        "(`access=AccessSettings(..., constrain=False)`, the CLI's `--no-access`, what the paper profile always does: the",
+        "checks are run and reported, not avoided) and **with the checks** (the default profile's default: the",
+        "per-candidate filters before the search, the base-overlap rule in it, the table height centred in the admissible",
+        "interval); both chosen configurations are checked at their table heights (`plan.chosen.access`). Searches stop",
+        f"{stop} unless marked proven; the rim plate is searched to proof.",
         "",
         "## What is checked",
         "",
@@ -225,8 +240,32 @@ def main(argv: list[str] | None = None) -> int:
         "pairwise rules (the spacing rule and the reach) and that the filters remove, then the base rule; the COM test is",
         "not pairwise and not counted.",
         "",
-        "In Python (until the pipeline takes the settings, `vacfix.access.planner.plan_with_access` is the planner with",
-        "the checks):",
+        "The planner applies these checks itself. On the command line, `vacfix plan` takes the table as",
+        "`--table X0,Y0,X1,Y1` (the usable rectangle in the posed frame, mm; every base must lie on it), the screwdriver",
+        "as `--tool-diameter MM` and `--tool-length MM`, and `--no-access` to plan collision-blind (the collisions are still",
+        "reported in plan.json and the report). The module's solids come from the cup file's `module:` section, checked by",
+        "`vacfix.access.module_for_cup` over the SGB-10 defaults (keys: " + ", ".join(f"`{k}`" for k in MODULE_KEYS) + "), e.g.",
+        "",
+        "```yaml",
+        "module: {column_radius_mm: 12}",
+        "```",
+        "",
+        "In Python the same settings go to `vacfix.pipeline.plan(mesh, screws, access=AccessSettings(...))`; the plan",
+        "carries the per-candidate checks (`plan.access`, `plan.access.counts()`), the candidates the search saw",
+        "(`plan.searched`) and each configuration's fixture check (`plan.by_n[n].access`, the chosen one's",
+        "`plan.chosen.access`):",
+        "",
+        "```python",
+        "import dataclasses",
+        "from vacfix.access import AccessSettings, SGB10_MODULE, Table, ToolSpec",
+        "from vacfix.pipeline import plan",
+        "settings = AccessSettings(SGB10_MODULE, Table(-110, -70, 75, 70), ToolSpec(diameter_mm=30))",
+        "p = plan(mesh, screws, access=settings)                                  # collisions are constraints",
+        "blind = plan(mesh, screws, access=dataclasses.replace(settings, constrain=False))  # checked, not avoided",
+        "p.access.counts(), p.searched, p.chosen.access.collides, p.timings['access'], p.timings['access_checks']",
+        "```",
+        "",
+        "The pieces, for a script of one's own:",
         "",
         "```python",
         "from vacfix.access import AccessSettings, SGB10_MODULE, Table, ToolSpec, candidate_filters, check_configuration",
@@ -266,6 +305,8 @@ def main(argv: list[str] | None = None) -> int:
         lines += ["## What the checks cost", "",
                   "From `python benchmarks/access_cases.py` (its docstring says what each row measures; the shared machine's",
                   "times vary by up to 2x between runs, and a search stopped by its time limit overshoots it by a varying amount).",
+                  "Both plans run the checks (the collision-blind one reports them), so the ratio is the constrained plan's wall",
+                  "time over the same plan less its access stages (`plan.timings['access']` and `['access_checks']`).",
                   "", bench.table(json.loads(args.bench.read_text())), ""]
     (REPO / "docs" / "access.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("wrote docs/access.md")
