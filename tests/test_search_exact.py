@@ -43,6 +43,23 @@ def test_bound_when_stopped_early_is_never_below_the_optimum(kind: str, n: int, 
         assert res.gap >= thr - res.worst - 1e-6  # the printed gap is never below the true gap
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_a_search_decided_below_the_press_only_stops_when_none_can_reach_it(seed: int) -> None:
+    """decided_below: the search may stop early only once its bound is below the press; a press the
+    optimum reaches is never ruled out, and the stated bound still covers the optimum."""
+    case = random_scene(8100 + seed, n_candidates=14, n_screws=3)
+    best, thr, _ = oracle(case, "compliance", 3)
+    if best is None or not math.isfinite(thr):
+        return
+    for press in (0.5 * thr, 2.0 * thr + 1.0):
+        res = search(space_of(case), judge_of(case, "compliance"), 3, seed=False, decided_below=press)
+        assert res.bound >= thr - 1e-6
+        if press <= thr:
+            assert res.proven and tuple(res.config) == best  # reachable: it runs to the end
+        else:
+            assert res.bound < press or res.proven  # unreachable: ruled out (or proven first)
+
+
 def test_distance_spacing_equals_brute_force() -> None:
     for seed in range(6):
         case = random_scene(90 + seed, n_candidates=11, n_screws=2)

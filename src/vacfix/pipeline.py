@@ -230,7 +230,10 @@ def plan(
         left = cfg.time_limit_s - (time.perf_counter() - start) if cfg.time_limit_s > 0 else 0.0
         share = 0.0 if cfg.time_limit_s <= 0 else max(0.2, left * weights[n] / sum(weights[m] for m in ns[k:]))
         stage.start(f"search_{n}", f"{n}-module search over {sub.size:,} candidates ({judge.kind} judge)")
-        res = search(space, judge, n, share, progress=stage.say, max_expansions=cfg.search_budget)
+        # Under a time limit, an n that cannot hold is decided once its bound is below the press;
+        # its time goes to the larger n. To proof (time limit 0) every n runs to the end.
+        decided = cfg.press_n if cfg.time_limit_s > 0 and n < ns[-1] else None
+        res = search(space, judge, n, share, progress=stage.say, max_expansions=cfg.search_budget, decided_below=decided)
         searches[n] = _map_outcome(res, sub)
     stage.start("verdicts", "all three models on the best configurations")
     by_n: dict[int, Configuration | None] = {}
@@ -247,8 +250,9 @@ def plan(
     if chosen is not None and chosen.access is not None:
         warnings += [t.message for t in chosen.access.tools if not t.clear]
         if not constrained and chosen.access.collides:
-            warnings.append("the paper profile plans collision-blind, and its plan collides (see the access section): "
-                            "the default profile avoids that")
+            who = "the paper profile plans" if cfg.profile == "paper" else "--no-access planned"
+            fix = "the default profile avoids that" if cfg.profile == "paper" else "drop --no-access to avoid it"
+            warnings.append(f"{who} collision-blind, and the plan collides (see the access section): {fix}")
     return Plan(part=part, screws=screw_list, cup=cup_model, config=cfg, record=record, seats=seats, by_n=by_n, searches=searches,
                 chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=acc, access_settings=settings,
                 searched=int(sub.size))
@@ -310,6 +314,13 @@ def _search_warnings(searches: dict[int, SearchOutcome], by_n: dict[int, Configu
     for n, res in searches.items():
         if not res.proven:
             by_budget = cfg.search_budget is not None and res.counts.get("expanded", 0) >= cfg.search_budget
+            if cfg.time_limit_s > 0 and res.bound < cfg.press_n and not by_budget and n < max(searches):
+                out.append(f"the {n}-module search stopped once no {n}-module configuration could hold at {cfg.press_n:g} N "
+                           f"(bound {fmt_press(res.bound)} N; best found {fmt_press(res.worst)} N, after {res.time_s:.1f} s): "
+                           f"{n} modules are ruled out; --time-limit 0 finds the exact best {n}-module configuration")
+                if res.config is None:
+                    out.append(_why_none(n, cfg, cup, space, judge))
+                continue
             why = (f"at its search budget of {cfg.search_budget:,} node tuples" if by_budget
                    else f"at its time limit after {res.time_s:.1f} s")
             fix = "without --search-budget and with --time-limit 0" if by_budget else "with --time-limit 0"

@@ -260,8 +260,14 @@ class Deadline:
         return time.perf_counter() - self.t0
 
 
+def _bound(state: kernels.State) -> float:
+    """The proven bound on any configuration's worst press: the incumbent's or the best node left."""
+    best = float(state.inc_key[0]) if state.ist[kernels.FOUND] else -math.inf
+    return max(best, float(state.heap_key[0, 0])) if state.ist[kernels.SIZE] else best
+
+
 def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str,
-         max_expansions: int | None = None) -> tuple[kernels.State, bool]:
+         max_expansions: int | None = None, decided_below: float | None = None) -> tuple[kernels.State, bool]:
     """Expand until proven, out of time or out of work; returns the state and whether the proof is complete.
 
     The work budget counts the tuples popped from the heap, so a search stopped by it ends at the
@@ -288,6 +294,8 @@ def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say
         elif dt > 0.2:
             steps = max(steps // 2, 100)
         if deadline.left() <= 0:
+            return state, False
+        if decided_below is not None and _bound(state) < decided_below:
             return state, False
         if say is not None and time.perf_counter() - last_report > 1.0:
             last_report = time.perf_counter()
@@ -317,6 +325,7 @@ def search(
     *,
     seed: bool = True,
     max_expansions: int | None = None,
+    decided_below: float | None = None,
 ) -> SearchOutcome:
     """The best n-module configuration by SPEC's key (see :mod:`vacfix.search.key`).
 
@@ -329,6 +338,9 @@ def search(
         progress: called with a line about every second.
         seed: start from a coarse-lattice search and local moves (off: the
             plain branch and bound, for tests).
+        decided_below: stop as soon as the bound falls below this press (N): no configuration
+            can hold there, which is all the selection needs to know of this n (the plan then
+            states the best found and the bound, not a proven optimum).
         max_expansions: stop after about this many node tuples expanded (for
             tests of the early-stop bound; None: no such limit).
     """
@@ -343,7 +355,7 @@ def search(
     if seed and c > 60:
         _seed(space, judge, n, problem, state, order, deadline)
     kernels.start(problem, state)
-    state, proven = _run(problem, state, deadline, progress, label, max_expansions)
+    state, proven = _run(problem, state, deadline, progress, label, max_expansions, decided_below)
     found = bool(state.ist[kernels.FOUND])
     counts = {
         "bounded": int(state.ist[kernels.BOUNDED]),
