@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Literal
 
 import numpy as np
@@ -20,6 +21,14 @@ with 4x as many. On a regular grid up to ~16 points share a distance, so one que
 
 KnnTies = Literal["index", "include"]
 
+
+
+def query_workers() -> int:
+    """Threads for the k-d tree queries: ``VACFIX_WORKERS`` (a batch's workers set 1), else every core."""
+    try:
+        return max(1, int(os.environ["VACFIX_WORKERS"]))
+    except (KeyError, ValueError):
+        return -1
 
 def knn_neighbourhoods(
     points: NDArray[np.float64], k: int, ties: KnnTies = "index"
@@ -50,7 +59,7 @@ def knn_neighbourhoods(
         extra = _KNN_EXTRA
         while pending.size:
             kq = min(n, k + extra)
-            _, idx = tree.query(points[pending], k=kq, workers=-1)
+            _, idx = tree.query(points[pending], k=kq, workers=query_workers())
             idx = np.asarray(idx, dtype=np.int64).reshape(pending.size, kq)
             # Exact squared distances from the coordinates, so equal distances compare equal
             # (summed x, y, z in that order, as np.sum over the coordinate axis does).
