@@ -143,35 +143,83 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
         raise UsageError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
     inp = read_inputs(args, con, mesh)
     access = access_from_args(args, inp.cup)
+    uset = read_uncertainty(args, cfg, inp, con)
     sweep_check(args, len(inp.screws.screws))
     check_sizes_early(mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con)
-        from vacfix.pipeline import plan as make_plan
-
-        result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, access=access,
-                           progress=con.progress)
+        result, rob = make_plans(args, part, inp, cfg, access, uset, con)
         with out.stage() as tmp:
-            written = write_plan_outputs(tmp, result, args.no_report, con)
+            written = write_plan_outputs(tmp, result, args.no_report, con, rob)
     from vacfix.report.summary import plan_summary
 
     for w in result.warnings[len(part.warnings):]:
         con.warn(w)
-    con.out(plan_summary(result, args.out, written))
+    con.out(plan_summary(result, args.out, written, rob))
+    if getattr(args, "robust", False):
+        return 0 if result.holds_all and rob is not None and rob.is_robust else 1
     return 0 if result.holds_all else 1
 
 
-def write_plan_outputs(folder: Path, result: Any, no_report: bool, con: Console) -> list[str]:
-    """plan.json and stages.npz, Table I, stages.ply and (unless no_report) the figures, cell sheet and
-    report.html, all drawn from the plan.json just written, as ``vacfix report`` draws them."""
+def read_uncertainty(args: argparse.Namespace, cfg: Any, inp: Inputs, con: Console) -> Any:
+    """The uncertainty set of a plan, checked against the judge before any work (None: the plan is not assessed).
+
+    The default set has its mu range widened to hold ``--mu``. With ``--robust``, ``--uncertainty`` or any uncertainty
+    flag a bad set is an error naming the file or flag; without, a set the judge cannot take is a warning.
+    """
+    from vacfix.cli.parser import uncertainty_from_args, uncertainty_given
+    from vacfix.errors import ConfigError
+    from vacfix.robust.plan import check_uncertainty, fit_mu_range
+    from vacfix.robust.uncertainty import UncertaintySet
+
+    if getattr(args, "robust", False) or uncertainty_given(args):
+        uset = uncertainty_from_args(args, fit_mu_range(UncertaintySet(), cfg.mu))  # a file's or --mu-range's range replaces it
+        if getattr(args, "uncertainty", None):
+            inp.paths.append(Path(args.uncertainty))
+        try:
+            check_uncertainty(uset, inp.cup, cfg)
+        except ConfigError as exc:
+            where = f"uncertainty file '{args.uncertainty}'" if getattr(args, "uncertainty", None) else "the uncertainty set"
+            raise UsageError(f"{where}: {exc}") from None
+        return uset
+    uset = fit_mu_range(UncertaintySet(), cfg.mu)
+    try:
+        check_uncertainty(uset, inp.cup, cfg)
+    except ConfigError as exc:
+        con.warn(f"the plan is not assessed over the default uncertainty set: {exc}")
+        return None
+    return uset
+
+
+def make_plans(args: argparse.Namespace, part: Any, inp: Inputs, cfg: Any, access: Any, uset: Any, con: Console) -> tuple[Any, Any]:
+    """The plan (by its worst case with ``--robust``) and its robustness record (None when not assessed)."""
+    import dataclasses
+
+    from vacfix.pipeline import plan as make_plan
+    from vacfix.robust.plan import assess_plan, plan_robust, robustness_warnings
+
+    if getattr(args, "robust", False):
+        return plan_robust(part, inp.screws.screws, uncertainty=uset, config=cfg, cup=inp.cup, access=access, progress=con.progress)
+    result = make_plan(part, inp.screws.screws, config=cfg, cup=inp.cup, access=access, progress=con.progress)
+    if uset is None:
+        return result, None
+    rob = assess_plan(result, uset, progress=con.progress)
+    result = dataclasses.replace(result, warnings=(*result.warnings, *robustness_warnings(rob.chosen, rob.messages)),
+                                 timings={**result.timings, "robust": rob.time_s})
+    return result, rob
+
+
+def write_plan_outputs(folder: Path, result: Any, no_report: bool, con: Console, robustness: Any = None) -> list[str]:
+    """plan.json (with its robustness section when given) and stages.npz, Table I, stages.ply and (unless no_report)
+    the figures, cell sheet and report.html, all drawn from the plan.json just written, as ``vacfix report`` draws them."""
     import numpy as np
 
     from vacfix.io.plan_file import read_plan, write_plan_files
     from vacfix.io.stages import write_stage_ply
 
     con.progress("writing plan.json and Table I")
-    write_plan_files(folder, result)
+    write_plan_files(folder, result, robustness=robustness)
     pf = read_plan(folder / "plan.json")
     write_table1(folder, pf)
     write_stage_ply(folder / "stages.ply", result.record)
@@ -334,13 +382,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     con = Console(args.quiet)
     plan_file, pf = read_plan(args)
     screw = screw_of(pf, args.screw)
+    from vacfix.cli.simulate import simulate_uncertainty
+
+    uset = simulate_uncertainty(args, pf)
     from vacfix.sim.scene import require_mujoco
 
     require_mujoco()
     out_dir, same = target_of(args, plan_file)
-    with OutputDir(out_dir, force=args.force, inputs=plan_inputs(args, plan_file, pf), mode="update" if same else "replace") as out:
+    inputs = plan_inputs(args, plan_file, pf) + ([Path(args.uncertainty)] if getattr(args, "uncertainty", None) else [])
+    with OutputDir(out_dir, force=args.force, inputs=inputs, mode="update" if same else "replace") as out:
         mesh = plan_mesh(pf, args)
-        text = run_simulation(args, con, pf, mesh, screw, out, copy=not same)
+        text = run_simulation(args, con, pf, mesh, screw, out, copy=not same, uset=uset)
     con.out(text)
     con.out(f"wrote {out_dir / 'sim.json'} and sim.md")
     return 0

@@ -224,6 +224,73 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
                    help="plan collision-blind (report the collisions, do not avoid them), as the paper profile does")
 
 
+def add_uncertainty_options(g: Any) -> None:
+    """The uncertainty set: a file and the flags of :data:`vacfix.robust.uncertainty.FLAGS` over it (docs/robustness-plans.md)."""
+    g.add_argument("--uncertainty", metavar="FILE",
+                   help="uncertainty set (YAML or JSON; fields com_mm, com_shape, mass_rel, mu_range, ...) [vacfix's defaults]")
+    g.add_argument("--com-tol", type=numbers("--com-tol", 3, 1e4, " X,Y,Z in mm"), metavar="X,Y,Z",
+                   help="COM half-widths (box) or semi-axes (ellipsoid) in mm [10,10,5]")
+    g.add_argument("--com-shape", choices=["box", "ellipsoid"], default=None, help="shape of the COM region [box]")
+    g.add_argument("--mass-tol", type=number("--mass-tol", 0, 0.9, fix="a fraction, e.g. 0.2 for +-20 %"), metavar="FRACTION",
+                   help="mass within nominal x (1 +- this) [0.2]")
+    g.add_argument("--mu-range", type=numbers("--mu-range", 2, 5, " LO,HI"), metavar="LO,HI", help="friction coefficient range [0.3,0.7]")
+    g.add_argument("--stiffness-scale", type=numbers("--stiffness-scale", 2, 1e3, " LO,HI"), metavar="LO,HI",
+                   help="factor on both balloon stiffnesses [0.7,1.3]")
+    g.add_argument("--stiffness-ratio", type=numbers("--stiffness-ratio", 2, 1e3, " LO,HI"), metavar="LO,HI",
+                   help="further factor on k_t alone [0.7,1.3]")
+    g.add_argument("--press-tol", type=number("--press-tol", 0, 100, unit="mm"), metavar="MM",
+                   help="the tool lands within +- this of the screw, normal to its axis [1]")
+    g.add_argument("--press-cone", type=number("--press-cone", 0, 30, unit="degrees"), metavar="DEG",
+                   help="the tool pushes within this angle of the screw axis [5]")
+    g.add_argument("--placement-tol", type=number("--placement-tol", 0, 100, unit="mm"), metavar="MM",
+                   help="each module's base within +- this of its planned x and y [1]")
+    g.add_argument("--cone-sides", type=number("--cone-sides", 3, 64, integer=True), metavar="N",
+                   help="sides of the polygon around the press cone (load cases; more is tighter) [8]")
+    g.add_argument("--placement-samples", type=number("--placement-samples", 1, 4096, integer=True), metavar="N",
+                   help="most placement draws per configuration [64]")
+
+
+def add_robust_options(p: argparse.ArgumentParser) -> None:
+    """``--robust`` and the uncertainty set of ``plan`` and ``demo`` (every plan reports whether it is robust)."""
+    g = p.add_argument_group("robustness (every plan reports its worst case over the uncertainty set; docs/robustness-plans.md)")
+    g.add_argument("--robust", action="store_true",
+                   help="choose the plan by its worst case over the uncertainty set (the robust search), not at the nominal point")
+    add_uncertainty_options(g)
+
+
+UNCERTAINTY_FLAGS = ("com_tol", "com_shape", "mass_tol", "mu_range", "stiffness_scale", "stiffness_ratio", "press_tol", "press_cone",
+                     "placement_tol", "cone_sides", "placement_samples")
+"""The argparse names of the uncertainty flags (see :func:`uncertainty_from_args`)."""
+
+
+def uncertainty_given(args: argparse.Namespace) -> bool:
+    """The invocation names an uncertainty set (a file or any flag)."""
+    return bool(getattr(args, "uncertainty", None)) or any(getattr(args, k, None) is not None for k in UNCERTAINTY_FLAGS)
+
+
+def uncertainty_from_args(args: argparse.Namespace, base: Any = None) -> Any:
+    """The uncertainty set of ``--uncertainty FILE`` and the flags over it (over ``base``, else the defaults).
+
+    Raises:
+        ConfigError: the file's or a flag's problem, naming the file or the flag and the fix.
+    """
+    from vacfix.robust.uncertainty import UncertaintySet, load_uncertainty, uncertainty_from_flags
+
+    uset = base if base is not None else UncertaintySet()
+    if getattr(args, "uncertainty", None):
+        uset = load_uncertainty(args.uncertainty, uset)
+    fields = {"com_mm": args.com_tol, "com_shape": args.com_shape, "mass_rel": args.mass_tol, "mu_range": args.mu_range,
+              "stiffness_scale": args.stiffness_scale, "stiffness_ratio": args.stiffness_ratio, "press_point_mm": args.press_tol,
+              "press_cone_deg": args.press_cone, "placement_mm": args.placement_tol, "cone_sides": args.cone_sides,
+              "placement_samples": args.placement_samples}
+    try:
+        return uncertainty_from_flags(fields, uset)
+    except UsageError:
+        raise
+    except ConfigError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def add_output_options(p: argparse.ArgumentParser, default: str | None) -> None:
     g = p.add_argument_group("output")
     g.add_argument("--out", default=default, required=default is None, metavar="DIR", help="output folder")
@@ -257,6 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_part_options(p)
     add_pipeline_options(p)
     add_plan_options(p)
+    add_robust_options(p)
     add_output_options(p, None)
     p.set_defaults(func=c.cmd_plan)
 
@@ -293,7 +361,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tool torque while loosening/tightening [300 N·mm]")
     p.add_argument("--clamp-force", type=number("--clamp-force", 0, 1e5, unit="N"), default=50.0, metavar="N",
                    help="clamping force of the rigid two-jaw clamp [50 N]")
-    p.add_argument("--seed", type=number("--seed", 0, 2**32 - 1, integer=True), default=0, help="seed of the misalignment [0]")
+    p.add_argument("--seed", type=number("--seed", 0, 2**32 - 1, integer=True), default=0,
+                   help="seed of the misalignment and of the Monte-Carlo draws [0]")
+    p.add_argument("--samples", type=number("--samples", 1, 100_000, integer=True), default=None, metavar="N",
+                   help="also run the Monte-Carlo check: N random members of the uncertainty set (the plan's, or --uncertainty's), "
+                        "each screw pressed in MuJoCo; per-screw hold fractions beside the worst-case verdict")
+    add_uncertainty_options(p.add_argument_group("uncertainty set of --samples (default: the one in plan.json)"))
     p.add_argument("--out", metavar="DIR", help="output folder [the plan's folder: the simulation's files are added to it]")
     p.add_argument("--force", action="store_true", help="replace an --out folder that lacks vacfix's marker but holds only vacfix's files")
     add_common(p)
@@ -313,6 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_part_options(p)
     add_pipeline_options(p)
     add_plan_options(p)
+    add_robust_options(p)
     add_output_options(p, "vacfix-demo")
     p.set_defaults(func=c.cmd_demo)
     return parser
@@ -361,7 +435,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
         flags = _value_flags(parser).get(args.command or "", set())
         word = extra[0].split("=", 1)[0]
         near = did_you_mean(word, sorted(flags | {"--quiet", "--debug", "--force", "--seal-disk", "--no-report",
-                                                  "--experiments", "--video"})) if word.startswith("-") else ""
+                                                  "--experiments", "--video", "--robust"})) if word.startswith("-") else ""
         where = f"vacfix {args.command}" if args.command else "vacfix"
         raise UsageError(f"unknown option or extra argument {extra[0]!r}{near}: see '{where} --help'")
     if getattr(args, "func", None):

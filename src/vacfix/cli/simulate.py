@@ -27,8 +27,69 @@ def sim_params(args: argparse.Namespace, pf: Any) -> Any:
                    tol_deg=args.tol_deg if args.tol_deg is not None else p.tol_deg)
 
 
-def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, screw: Any, out: OutputDir, copy: bool) -> str:
-    """Simulate, then write sim.json, sim.md (frames, report.html) in one commit; return the Markdown."""
+def simulate_uncertainty(args: argparse.Namespace, pf: Any) -> Any:
+    """The uncertainty set of ``--samples``: the plan's (plan.json's robustness section, else the defaults), then
+    ``--uncertainty FILE`` and the tolerance flags over it; checked against the plan's judge (None without --samples).
+
+    Raises:
+        UsageError: a bad file or flag (naming it and the fix), or a set without ``--samples``.
+    """
+    from vacfix.cli.parser import UsageError, uncertainty_from_args, uncertainty_given
+    from vacfix.robust.plan import check_uncertainty, fit_mu_range
+    from vacfix.robust.uncertainty import UncertaintySet
+
+    if not getattr(args, "samples", None):
+        if uncertainty_given(args):
+            raise UsageError("--uncertainty and the tolerance flags set the Monte-Carlo draws of vacfix simulate: add --samples N")
+        return None
+    base = pf.robustness.uncertainty if pf.robustness is not None else fit_mu_range(UncertaintySet(), pf.config.mu)
+    uset = uncertainty_from_args(args, base)
+    try:
+        check_uncertainty(uset, pf.cup, pf.config)
+    except ConfigError as exc:
+        where = f"uncertainty file '{args.uncertainty}'" if getattr(args, "uncertainty", None) else "the uncertainty set"
+        raise UsageError(f"{where}: {exc}") from None
+    if pf.chosen is None:
+        raise UsageError("--samples: the plan has no configuration to draw members of the uncertainty set for")
+    return uset
+
+
+def monte_carlo_check(args: argparse.Namespace, pf: Any, mesh: Any, params: Any, uset: Any, con: Console) -> dict[str, Any]:
+    """``--samples N``: N draws of the uncertainty set on the plan's configuration in MuJoCo, per screw the hold fraction
+    and its one-sided 95 % Wilson lower bound, beside the worst-case verdict over the same set."""
+    import math
+
+    from vacfix.robust.worst import assess_robust
+    from vacfix.sim.montecarlo import monte_carlo_plan
+
+    n = pf.chosen_n
+    c = pf.chosen
+    rob = pf.robustness
+    if rob is not None and rob.chosen is not None and rob.uncertainty == uset:
+        a, source = rob.chosen, "plan.json"
+    else:
+        con.progress("the worst case over the uncertainty set of the draws")
+        a, source = assess_robust(c.points, c.normals, pf.com, pf.mass_kg, pf.screws, pf.cup, pf.config, uset, polygon=False), "computed now"
+    con.progress(f"Monte-Carlo: {args.samples} draws of the uncertainty set ({uset.describe()}), every screw pressed in MuJoCo")
+    res = monte_carlo_plan(pf, uset, int(args.samples), seed=int(args.seed), mesh=mesh, params=params, progress=con.progress)
+    d = res.to_dict()
+
+    def num(v: float) -> float | None:
+        return None if not math.isfinite(v) else round(float(v), 4)
+
+    for row, s in zip(d["screws"], a.screws):
+        row.update({"worst_holds": s.holds_worst, "worst_threshold_n": num(s.worst_n), "nominal_holds": s.holds_nominal,
+                    "nominal_threshold_n": num(s.nominal_n), "driver": s.driver})
+    low = [r["id"] for r in d["screws"] if r["worst_holds"] and r["fraction"] < 0.99]
+    d.update({"n": n, "uncertainty": uset.to_dict(), "uncertainty_text": uset.describe(), "worst_case_from": source,
+              "worst_holds_below_99": low})
+    return d
+
+
+def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, screw: Any, out: OutputDir, copy: bool,
+                   uset: Any = None) -> str:
+    """Simulate (with ``uset``, the Monte-Carlo check of ``--samples`` too), then write sim.json, sim.md (frames,
+    report.html) in one commit; return the Markdown."""
     from vacfix.cli.commands import copy_plan, write_table1
     from vacfix.report.summary import sim_markdown
     from vacfix.sim import experiments, simulate_plan
@@ -46,8 +107,11 @@ def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, s
         exp = experiments(pf, mesh, cycles=args.cycles, sigma_mm=args.sigma, torque_nmm=args.torque,
                           clamp_force=args.clamp_force, seed=args.seed, params=params)
         exp["run_time_s"] = round(time.perf_counter() - t1, 2)
-    text = sim_markdown(result, exp)
-    sim = {"simulation": result, "experiments": exp}
+    mc = None
+    if getattr(args, "samples", None):
+        mc = monte_carlo_check(args, pf, mesh, params, uset, con)
+    text = sim_markdown(result, exp, mc)
+    sim = {"simulation": result, "experiments": exp, **({"monte_carlo": mc} if mc is not None else {})}
     with out.stage() as tmp:
         if copy:
             copy_plan(pf, tmp)

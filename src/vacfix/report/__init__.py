@@ -81,7 +81,7 @@ def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64]
         plotly_js = pool.submit(plotly_js_deflated)
         scene = pool.submit(build_scene_payload, view, vertices, faces)
         footprint = part_footprint(view, vertices, faces)
-        paths, images = write_figures(view, folder, footprint, pool)
+        paths, images = write_figures(view, folder, footprint, pool, sim)
         sheet, sheet_png = write_cell_sheet(view, folder, footprint, pool)
         paths += sheet
         images["cell_sheet"] = sheet_png.result()

@@ -354,6 +354,50 @@ def fig_table1(view: PlanView) -> Figure:
     return fig
 
 
+# --- Fig. "robust" -----------------------------------------------------------------------------------------
+
+
+def mc_fractions(sim: dict[str, Any] | None, n: int | None, ids: list[str]) -> list[float] | None:
+    """Per screw, the Monte-Carlo hold fraction of configuration n from sim.json (None when it has none for n)."""
+    mc = (sim or {}).get("monte_carlo")
+    if not isinstance(mc, dict) or mc.get("n") != n:
+        return None
+    by = {str(r.get("id")): r.get("fraction") for r in mc.get("screws", []) if isinstance(r, dict)}
+    if not all(isinstance(by.get(i), (int, float)) for i in ids):
+        return None
+    return [float(by[i] or 0.0) for i in ids]
+
+
+def fig_robust(view: PlanView, footprint: Footprint, sim: dict[str, Any] | None = None) -> Figure:
+    """Fig. "robust": the plan over the uncertainty set. Left, the top view with the part's outline, the cups, the
+    nominal COM, its tolerance region and the COM robustness polygons; right, per screw the nominal and the worst-case
+    first-limit press beside the required press (with the Monte-Carlo hold fractions when sim.json has them)."""
+    from vacfix.robust.figures import draw_com_region, draw_worst_bars
+
+    rob = view.plan.robustness
+    a = rob.chosen if rob is not None else None
+    c = view.chosen
+    with matplotlib.rc_context(cast(Any, STYLE)):
+        fig = Figure(figsize=(PAGE_IN, PAGE_IN * 0.5))
+        ax0, ax1 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.0, 1.25]})
+        fig.subplots_adjust(left=0.07, right=0.99, bottom=0.27, top=0.92, wspace=0.22)
+        if a is None or c is None:
+            for ax in (ax0, ax1):
+                ax.axis("off")
+            ax0.text(0.5, 0.5, "no configuration assessed over the uncertainty set", ha="center", va="center", transform=ax0.transAxes)
+            return fig
+        ax0.add_patch(outline_patch(footprint, fill=False, lw=0.6, ec="0.4"))
+        verdict = "robust" if a.holds_worst else ("holds only at the nominal point" if a.holds_nominal else "fails")
+        draw_com_region(ax0, a, c.points, view.radius, view.screw_positions[:, :2], title=f"{c.n}P over the set: {verdict}")
+        lo, hi = view.bounds[0, :2], view.bounds[1, :2]
+        pad = 0.04 * float(np.max(hi - lo))
+        ax0.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax0.set_ylim(lo[1] - pad, hi[1] + pad)
+        draw_worst_bars(ax1, a, title="nominal vs worst case, per screw",
+                        mc_fraction=mc_fractions(sim, view.chosen_n, view.screw_ids))
+    return fig
+
+
 # --- writing -----------------------------------------------------------------------------------------
 
 
@@ -405,11 +449,14 @@ def draw_figure(view: PlanView, footprint: Footprint, name: str) -> Figure:
     raise ValueError(f"unknown figure {name!r}: use one of {', '.join(FIGURES)}")
 
 
-def write_figures(view: PlanView, folder: Path, footprint: Footprint, pool: Executor | None = None) -> tuple[list[Path], dict[str, bytes]]:
-    """Draw every figure into folder: ``fig_<name>.png`` (300 dpi), and ``.pdf`` for the VECTOR ones.
+def write_figures(view: PlanView, folder: Path, footprint: Footprint, pool: Executor | None = None,
+                  sim: dict[str, Any] | None = None) -> tuple[list[Path], dict[str, bytes]]:
+    """Draw every figure into folder: ``fig_<name>.png`` (300 dpi), and ``.pdf`` for the VECTOR ones; ``fig_robust``
+    too when the plan has a robustness section.
 
     Args:
         pool: where the PNGs are encoded (a worker thread of the caller's); a private one when None.
+        sim: sim.json's content, for the Monte-Carlo hold fractions on ``fig_robust``.
 
     Returns:
         The paths written, and per file stem the display PNG for report.html.
@@ -419,8 +466,9 @@ def write_figures(view: PlanView, folder: Path, footprint: Footprint, pool: Exec
     out: list[Path] = []
     display: dict[str, Future[bytes]] = {}
     try:
-        for name in FIGURES:
-            fig = draw_figure(view, footprint, name)
+        names = FIGURES + (("robust",) if view.plan.robustness is not None else ())
+        for name in names:
+            fig = fig_robust(view, footprint, sim) if name == "robust" else draw_figure(view, footprint, name)
             png = folder / f"fig_{name}.png"
             display[png.stem] = workers.submit(encode_png, rasterize(fig), png)
             out.append(png)

@@ -521,6 +521,15 @@ def _sim_section(sim: dict[str, Any]) -> str:
                          [["", "", "", "", "fail", "", "", ""]] * len(frows), tid="mujoco-false-holds"))
     else:
         out += "<p class='note'>No row where a model says “holds” and MuJoCo fails.</p>"
+    mc = sim.get("monte_carlo")
+    if isinstance(mc, dict) and mc.get("screws"):
+        mrows = [[str(r["id"]), f"{r['holds']}/{mc['draws']}", f"{100 * r['fraction']:.1f}%", f"{100 * r['lower_95']:.1f}%",
+                  "-" if r.get("worst_holds") is None else ("holds" if r["worst_holds"] else "FAILS")] for r in mc["screws"]]
+        mcls = [["", "", "ok" if r["fraction"] >= 0.99 else "fail", "", "" if r.get("worst_holds") is None else ("ok" if r["worst_holds"] else "fail")]
+                for r in mc["screws"]]
+        out += (f"<h3 id='monte-carlo'>Monte-Carlo: {mc['draws']} draws of the uncertainty set ({html.escape(str(mc.get('uncertainty_text', '')))}), "
+                f"the {mc.get('n')}-module plan</h3>"
+                + _table(["screw", "draws holding", "fraction", "95% lower bound (Wilson)", "worst case over the set"], mrows, mcls, tid="mc-rows"))
     exp = sim.get("experiments")
     if exp:
         presses = exp["presses_n"]
@@ -528,6 +537,81 @@ def _sim_section(sim: dict[str, Any]) -> str:
         erows = [[str(r["id"])] + [f"{100 * r[f'{k}_{p:g}N']:.0f}%" for p in presses for k in ("balloons", "clamp")] for r in exp["rows"]]
         out += f"<h3>Simulated repeatability ({exp['cycles']} cycles; {html.escape(exp['note'])})</h3>" + _table(head, erows)
     return out
+
+
+def _mc_rows(sim: dict[str, Any] | None, n: int | None) -> dict[str, dict[str, Any]]:
+    """sim.json's Monte-Carlo rows of configuration n, by screw id (empty when there are none)."""
+    mc = (sim or {}).get("monte_carlo")
+    if not isinstance(mc, dict) or mc.get("n") != n:
+        return {}
+    return {str(r.get("id")): r for r in mc.get("screws", []) if isinstance(r, dict)}
+
+
+def robustness_section(view: PlanView, images: dict[str, bytes], sim: dict[str, Any] | None = None) -> str:
+    """The plan over the uncertainty set: the verdict, per screw nominal vs worst case and the driver, the COM margin,
+    the other configurations, what to do, and the figure (COM region and polygons on the top view, the bars)."""
+    from vacfix.report.summary import margin_line
+    from vacfix.robust.worst import GROUP_NAMES
+
+    rob = view.plan.robustness
+    if rob is None:
+        return ""
+    a = rob.chosen
+    cls = "ok" if rob.is_robust else ("mixed" if a is not None and a.holds_nominal else "fails")
+    how = ("chosen by its worst case over the set (--robust: the robust search)" if rob.mode == "robust"
+           else "the nominal plan, assessed over the set (vacfix plan --robust chooses by the worst case)")
+    out = [f"<h2 id='robustness'>Robustness over the uncertainty set</h2><p id='robust-verdict' class='headline {cls}'>"
+           f"<b>{html.escape(rob.verdict())}</b></p>",
+           f"<p class='note'>The uncertainty set: {html.escape(rob.uncertainty.describe())}. The plan: {html.escape(how)}; "
+           f"robust work {rob.time_s:.1f} s.</p>"]
+    if a is not None:
+        mc = _mc_rows(sim, rob.chosen_n)
+        header = ["screw", "nominal N", "what gives (nominal)", "worst case N", "what gives (worst)", "worst found N", "driver", "over the set"]
+        if mc:
+            header += ["MuJoCo draws holding", "95% lower bound"]
+        rows, classes = [], []
+        for s in a.screws:
+            row = [s.id, _n(s.nominal_n), s.nominal_limit or "-", _n(s.worst_n), s.worst_limit or "-", _n(s.upper_n),
+                   GROUP_NAMES.get(s.driver, s.driver) or "-", "holds" if s.holds_worst else "FAILS"]
+            cl = ["", "ok" if s.holds_nominal else "fail", "", "ok" if s.holds_worst else "fail", "", "", "", "ok" if s.holds_worst else "fail"]
+            if mc:
+                r = mc.get(s.id, {})
+                frac, low = r.get("fraction"), r.get("lower_95")
+                row += ["-" if frac is None else f"{100 * frac:.1f}% ({r.get('holds')}/{(sim or {}).get('monte_carlo', {}).get('draws')})",
+                        "-" if low is None else f"{100 * low:.1f}%"]
+                cl += ["", ""]
+            rows.append(row)
+            classes.append(cl)
+        out.append(_table(header, rows, classes, tid="robust-screws"))
+        margin = margin_line(a)
+        if margin:
+            out.append(f"<p class='note'>{html.escape(margin)}.</p>")
+        if a.notes:
+            out.append("<p class='note'>How: " + html.escape("; ".join(a.notes)) + ".</p>")
+    others = [(n, o) for n, o in sorted(rob.assessments.items()) if n != rob.chosen_n and o is not None]
+    if others:
+        out.append("<ul>" + "".join(f"<li>{n}P over the set: {'holds' if o.holds_worst else 'fails'} (worst screw {_n(o.worst_n)} N; "
+                                    f"nominal {'holds' if o.holds_nominal else 'fails'})</li>" for n, o in others) + "</ul>")
+    if rob.messages:
+        out.append("<ul id='robust-messages'>" + "".join(f"<li>{html.escape(m)}</li>" for m in rob.messages) + "</ul>")
+    if rob.searches:
+        srows = [[f"{n}", "proven" if s.get("proven") else "stopped", _n(_none_inf(s.get("key_n"))), _inf(_none_inf(s.get("bound_n"))),
+                  f"{s.get('rounds', 0)} + {s.get('warm_rounds', 0)} on a lattice", f"{s.get('cases_used', 0):,} of {s.get('cases_total', 0):,}",
+                  f"{float(s.get('time_s', 0.0)):.1f}"] for n, s in sorted(rob.searches.items())]
+        out.append("<h3>Robust search</h3>" + _table(["modules", "search", "worst-case key N", "bound N", "rounds", "load cases used", "time s"],
+                                                       srows, tid="robust-search"))
+    if "fig_robust" in images:
+        data = base64.b64encode(images["fig_robust"]).decode("ascii")
+        out.append(f"<figure><img alt='fig_robust' src='data:image/png;base64,{data}'><figcaption class='note'>The plan over the "
+                   "uncertainty set: the COM tolerance region (orange) and how far the COM may move before a screw fails, with the "
+                   "other quantities nominal (green) and at their worst (red, dashed); per screw the nominal and worst-case first-limit "
+                   "press, with the MuJoCo Monte-Carlo hold fraction above each screw once `vacfix simulate --samples N` has run. "
+                   "Print version: fig_robust.png (300 dpi).</figcaption></figure>")
+    return "".join(out)
+
+
+def _none_inf(v: Any) -> float:
+    return math.inf if v is None else float(v)
 
 
 CSS = """
@@ -601,6 +685,7 @@ def write_report(view: PlanView, folder: Path, images: dict[str, bytes], vertice
         verdict = "holds every screw" if other.holds_all else f"fails screw(s) {_ids(other.failing)}"
         parts.append(f"<details><summary>Best {n}P: {html.escape(MODEL_TITLES[view.judge])} {verdict}</summary>"
                      + verdict_table(view, other) + placement_table(view, other) + "</details>")
+    parts.append(robustness_section(view, images, sim))
     parts.append("<h2 id='search'>Search</h2>" + search_table(view))
     parts.append("<h2>3D view</h2>" + scene_html(scene if scene is not None else build_scene_payload(view, vertices, faces),
                                                  plotly_js if plotly_js is not None else plotly_js_deflated()))

@@ -66,8 +66,8 @@ def verdict_rows(c: Configuration) -> list[list[str]]:
     return rows
 
 
-def plan_summary(plan: Plan, out: str | Path | None = None, written: Sequence[str] = ()) -> str:
-    """The one-screen summary of a plan."""
+def plan_summary(plan: Plan, out: str | Path | None = None, written: Sequence[str] = (), robustness: Any = None) -> str:
+    """The one-screen summary of a plan (with ``robustness``, a :class:`vacfix.robust.plan.Robustness`: its worst case)."""
     part, cfg = plan.part, plan.config
     judge = plan.judge
     lines = [
@@ -103,13 +103,92 @@ def plan_summary(plan: Plan, out: str | Path | None = None, written: Sequence[st
         lines.append(f"best {n}P: " + (f"fails screw(s) {', '.join(failing)}" if failing else "holds every screw")
                      + f" (worst {fmt_press(k.worst_threshold)} N); LP bound {fmt_press(k.worst_by('lp'))} N; "
                      + f"point model {'holds' if k.holds_all_by('point') else 'fails'}; margin {k.margin:.1f} mm")
+    if robustness is not None:
+        lines += [""] + robustness_lines(robustness, plan.timings, skip=plan.warnings)
     if out is not None and written:
         lines.append(f"wrote {Path(out)}: {', '.join(written)}")
     return "\n".join(lines)
 
 
-def sim_markdown(result: dict[str, Any], exp: dict[str, Any] | None) -> str:
-    """The MuJoCo check beside all three models, and every row where a model holds and MuJoCo fails."""
+def robustness_rows(a: Any) -> list[list[str]]:
+    """Per screw of a robust assessment: nominal and worst-case first-limit press, what gives, the driver, the worst-case verdict."""
+    from vacfix.robust.worst import GROUP_NAMES
+
+    return [[s.id, fmt_press(s.nominal_n), fmt_press(s.worst_n), s.worst_limit or "-", GROUP_NAMES.get(s.driver, s.driver) or "-",
+             _held(s.holds_worst)] for s in a.screws]
+
+
+def margin_line(a: Any) -> str:
+    """The COM margin of an assessment with polygons, in a sentence (empty without)."""
+    poly, nom = a.polygon, a.polygon_nominal
+    if poly is None:
+        return ""
+    if not poly.holds_at_nominal:
+        text = "COM margin: none; a screw fails even with the COM at its nominal position and the other quantities at their worst"
+    else:
+        u = poly.worst_direction
+        text = (f"COM margin: the COM may move {fmt_press(poly.min_radius_mm)} mm towards ({u[0]:+.2f}, {u[1]:+.2f}) before a screw "
+                f"fails (others at their worst); the COM region holds up to {poly.com_scale:.2f} x its size" if math.isfinite(poly.com_scale)
+                else f"COM margin: the COM may move {fmt_press(poly.min_radius_mm)} mm in its worst direction (others at their worst)")
+    if nom is not None:
+        text += (f"; {fmt_press(nom.min_radius_mm)} mm with everything else nominal" if nom.holds_at_nominal
+                 else "; none with everything else nominal either")
+    return text
+
+
+def robustness_lines(rob: Any, timings: dict[str, float] | None = None, skip: Sequence[str] = ()) -> list[str]:
+    """The robustness part of the summary: the verdict, per screw nominal vs worst case, the COM margin, the messages
+    (but those in ``skip``, the plan's warnings, printed already)."""
+    head = "ROBUST PLAN (--robust: chosen by its worst case)" if rob.mode == "robust" else "ROBUSTNESS"
+    lines = [f"{head} over the uncertainty set ({rob.uncertainty.describe()}): {rob.verdict()}"]
+    a = rob.chosen
+    if a is not None:
+        lines.append(format_table(robustness_rows(a), ["screw", "nominal N", "worst case N", "what gives (worst)", "driver", "worst case"],
+                                  "lrrlll"))
+        margin = margin_line(a)
+        if margin:
+            lines.append(margin)
+    for n, other in sorted(rob.assessments.items()):
+        if n != rob.chosen_n and other is not None:
+            lines.append(f"{n}P over the set: {'holds' if other.holds_worst else 'fails'} (worst screw {fmt_press(other.worst_n)} N, "
+                         f"nominal {'holds' if other.holds_nominal else 'fails'})")
+    lines += [f"- {m}" for m in rob.messages if m not in skip]
+    if timings:
+        nominal = sum(v for k, v in timings.items() if k != "robust")
+        lines.append(f"robust cost: {rob.time_s:.1f} s over the nominal plan's {nominal:.1f} s")
+    return lines
+
+
+def monte_carlo_markdown(mc: dict[str, Any]) -> list[str]:
+    """``simulate --samples``: per screw the MuJoCo hold fraction over the draws, its 95 % lower bound, the worst case."""
+
+    def thr(v: Any) -> str:
+        return "never" if v is None else f"{float(v):.2f}"
+
+    lines = ["", f"Monte-Carlo check (MuJoCo, not hardware): the {mc.get('n')}-module plan, {mc['draws']} uniform draws of the "
+                 f"uncertainty set ({mc.get('uncertainty_text', '')}), seed {mc.get('seed')}, every screw pressed to {mc['press_n']:g} N; "
+                 f"run time {mc.get('time_s', 0)} s", "",
+             "| screw | draws holding | fraction | 95% lower bound (Wilson) | worst case | worst case N | nominal N | not settled | blew up |",
+             "|---|---:|---:|---:|---|---:|---:|---:|---:|"]
+    for r in mc["screws"]:
+        worst = "-" if r.get("worst_holds") is None else ("holds" if r["worst_holds"] else "fails")
+        lines.append(f"| {r['id']} | {r['holds']}/{mc['draws']} | {100 * r['fraction']:.1f}% | {100 * r['lower_95']:.1f}% | {worst} | "
+                     f"{thr(r.get('worst_threshold_n'))} | {thr(r.get('nominal_threshold_n'))} | {r.get('not_settled', 0)} | "
+                     f"{r.get('blew_up', 0)} |")
+    low = mc.get("worst_holds_below_99") or []
+    if low:
+        verdict = f"Screws the worst case calls 'holds' that hold in fewer than 99 % of the draws: {', '.join(map(str, low))}."
+    elif any(r.get("worst_holds") for r in mc["screws"]):
+        verdict = "Every screw the worst case calls 'holds' holds in at least 99 % of the draws."
+    else:
+        verdict = "The worst case calls no screw 'holds' over this set."
+    lines += ["", verdict + f" (Worst case from {mc.get('worst_case_from', 'plan.json')}.)"]
+    return lines
+
+
+def sim_markdown(result: dict[str, Any], exp: dict[str, Any] | None, mc: dict[str, Any] | None = None) -> str:
+    """The MuJoCo check beside all three models, every row where a model holds and MuJoCo fails, and (with ``mc``,
+    ``simulate --samples``) the Monte-Carlo hold fractions beside the worst-case verdict."""
     lines: list[str] = []
 
     def thr(v: Any) -> str:
@@ -151,4 +230,6 @@ def sim_markdown(result: dict[str, Any], exp: dict[str, Any] | None) -> str:
         for r in exp["rows"]:
             vals = " | ".join(f"{100 * r[f'balloons_{p:g}N']:.0f}% | {100 * r[f'clamp_{p:g}N']:.0f}%" for p in presses)
             lines.append(f"| {r['id']} | {vals} |")
+    if mc:
+        lines += monte_carlo_markdown(mc)
     return "\n".join(lines) + "\n"

@@ -7,12 +7,16 @@
 * :mod:`vacfix.robust.search`: ``--robust``, the exact search by the worst-case key.
 * :mod:`vacfix.robust.choose`: the robust plan's n and what to say about the nominal one.
 * :mod:`vacfix.robust.figures`: the top view with the COM region and polygons, nominal vs worst-case bars.
+* :mod:`vacfix.robust.plan`: a whole plan over the set: :func:`assess_plan` (is the nominal plan robust; every
+  ``vacfix plan``) and :func:`plan_robust` (``vacfix plan --robust``), both giving a :class:`Robustness` (plan.json's
+  ``robustness`` section).
 
 The MuJoCo Monte-Carlo check is :func:`vacfix.sim.monte_carlo`.
 """
 
 from vacfix.robust.cases import VertexLoads, robust_loads, robust_params, vertex_loads
 from vacfix.robust.choose import RobustChoice, choose_robust
+from vacfix.robust.plan import Robustness, assess_plan, plan_robust
 from vacfix.robust.polygon import ComPolygon, com_polygon
 from vacfix.robust.search import RobustSearch, robust_judge, search_robust
 from vacfix.robust.uncertainty import (
@@ -38,8 +42,10 @@ __all__ = [
     "RobustChoice",
     "RobustScrew",
     "RobustSearch",
+    "Robustness",
     "UncertaintySet",
     "VertexLoads",
+    "assess_plan",
     "assess_robust",
     "assess_robust_params",
     "choose_robust",
@@ -47,6 +53,7 @@ __all__ = [
     "load_uncertainty",
     "nominal_set",
     "placements",
+    "plan_robust",
     "robust_judge",
     "robust_loads",
     "robust_params",

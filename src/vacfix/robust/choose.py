@@ -53,5 +53,5 @@ def choose_robust(by_n: dict[int, RobustAssessment | None], nominal_n: int | Non
         return RobustChoice(n, True, tuple(msgs))
     n = max(found, key=lambda k: (found[k].worst_n, -k))
     msgs.append(f"no configuration of {min(found)}-{max(found)} modules holds every screw over the uncertainty set "
-                f"({found[n].uncertainty.describe()}); the most robust is {found[n].message(n)}")
+                f"({found[n].uncertainty.describe()}); the most robust: {found[n].message(n)}")
     return RobustChoice(n, False, tuple(msgs))

@@ -72,7 +72,7 @@ def draw_com_region(ax: Any, assessment: RobustAssessment, points: NDArray[np.fl
     ax.set_ylabel("y (mm)")
     if title:
         ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, loc="best")
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)  # below: inside it hides the cups
     ax.autoscale_view()
 
 
@@ -100,8 +100,8 @@ def draw_worst_bars(ax: Any, assessment: RobustAssessment, cap_n: float | None =
             ax.text(k - 0.2, cap, "∞", ha="center", va="bottom", fontsize=7)
         if not math.isfinite(s.worst_n):
             ax.text(k + 0.2, cap, "∞", ha="center", va="bottom", fontsize=7)
-        if s.driver:
-            ax.text(k + 0.2, worst[k] / 2, GROUP_NAMES.get(s.driver, s.driver), rotation=90, ha="center", va="center", fontsize=5)
+        if s.driver:  # upwards from the bar's foot, so a worst case of 0 N does not write it over the axis
+            ax.text(k + 0.2, 0.02 * cap, GROUP_NAMES.get(s.driver, s.driver), rotation=90, ha="center", va="bottom", fontsize=5)
         if mc_fraction is not None:
             ax.text(k, cap * 1.06, f"{100 * mc_fraction[k]:.0f}%", ha="center", fontsize=6)
     ax.axhline(assessment.press_n, color="k", lw=1, ls=":", label=f"required {assessment.press_n:g} N")
@@ -111,4 +111,4 @@ def draw_worst_bars(ax: Any, assessment: RobustAssessment, cap_n: float | None =
     ax.set_ylim(0, cap * 1.15)
     if title:
         ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, loc="upper right")
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, frameon=False)  # below: the hold % sit on top

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import replace
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,15 +27,38 @@ def holds_all(thresholds: NDArray[np.float64], press_n: float) -> NDArray[np.boo
     return np.asarray(quantized(thresholds) >= quantized(np.array([press_n]))[0], dtype=bool)
 
 
+class _Limits(Sequence[str]):
+    """What limits each case, worded only when asked for (wording every case of a grid cost more than judging them)."""
+
+    def __init__(self, text: Callable[[int], str], n: int) -> None:
+        self._text, self._n = text, n
+
+    def __len__(self) -> int:
+        return self._n
+
+    @overload
+    def __getitem__(self, k: int) -> str: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[str]: ...
+
+    def __getitem__(self, k: int | slice) -> str | list[str]:
+        if isinstance(k, slice):
+            return [self._text(i) for i in range(*k.indices(self._n))]
+        if not -self._n <= k < self._n:
+            raise IndexError(k)
+        return self._text(k % self._n)
+
+
 def case_thresholds(kind: str, points: NDArray[np.float64], normals: NDArray[np.float64], com: NDArray[np.float64], loads: LoadCases,
-                    params: ComplianceParams, f_max: float) -> tuple[NDArray[np.float64], list[str]]:
-    """(L,) the judge's first-limit press of every load case, and what limits it.
+                    params: ComplianceParams, f_max: float) -> tuple[NDArray[np.float64], Sequence[str]]:
+    """(L,) the judge's first-limit press of every load case, and what limits it (worded on access).
 
     ``kind`` is 'compliance' (the default profile's judge) or 'point' (the paper's).
     """
     if kind == "compliance":
         res = evaluate(points, normals, com, loads.w0, loads.w1, params)
-        return res.threshold, [res.limit_text(k) for k in range(loads.n_cases)]
+        return res.threshold, _Limits(res.limit_text, loads.n_cases)
     n = points.shape[0]
     cols = candidate_columns(points, normals, com)
     out = np.zeros((loads.n_cases, 3))

@@ -73,7 +73,7 @@ class RobustSearch:
     """The searches' counts (node tuples bounded, configurations scored, ...) summed over every round."""
 
     def to_dict(self) -> dict[str, object]:
-        """Plain-JSON view for plan.json (``searches[n].robust``)."""
+        """Plain-JSON view for plan.json (``robustness.searches[n]``)."""
         return {"rounds": self.rounds, "warm_rounds": self.warm_rounds, "cases_used": self.cases_used, "cases_total": self.cases_total,
                 "round_times_s": [round(t, 3) for t in self.round_times_s], "counts": dict(self.counts)}
 
@@ -96,7 +96,7 @@ class _Rounds:
 
 def _generate(space: SearchSpace, kind: str, vloads: VertexLoads, params: ComplianceParams, f_max: float, n: int, state: _Rounds,
               deadline: float, progress: Progress | None, seed: bool, max_rounds: int, per_screw: int,
-              group: NDArray[np.int64] | None) -> _Rounds:
+              group: NDArray[np.int64] | None, max_expansions: int | None = None, decided_below: float | None = None) -> _Rounds:
     """Rounds of search and full judgement until the winner has no worse case outside the working set."""
     for _ in range(max_rounds):
         left = math.inf if deadline == math.inf else deadline - time.perf_counter()
@@ -104,7 +104,8 @@ def _generate(space: SearchSpace, kind: str, vloads: VertexLoads, params: Compli
             break
         sub = vloads.subset(state.work)
         t1 = time.perf_counter()
-        res = search(space, Judge(kind, sub.loads, params, f_max), n, 0.0 if left == math.inf else max(left, 0.05), progress, seed=seed)
+        res = search(space, Judge(kind, sub.loads, params, f_max), n, 0.0 if left == math.inf else max(left, 0.05), progress, seed=seed,
+                     max_expansions=max_expansions, decided_below=decided_below)
         state.times.append(time.perf_counter() - t1)
         state.last = res
         for k, v in res.counts.items():
@@ -146,7 +147,7 @@ def _lattice(points: NDArray[np.float64], target: int, offset: tuple[float, floa
 def search_robust(space: SearchSpace, kind: str, vloads: VertexLoads, params: ComplianceParams, f_max: float, n: int,
                   time_limit_s: float = 0.0, progress: Progress | None = None, *, seed: bool = True,
                   max_rounds: int = 50, per_screw: int = 1, warm: int = 100, spread: str = "gravity",
-                  lattices: int = 2) -> RobustSearch:
+                  lattices: int = 2, max_expansions: int | None = None, decided_below: float | None = None) -> RobustSearch:
     """The best n-module configuration by the robust key (exact when ``outcome.proven``).
 
     Args:
@@ -165,6 +166,9 @@ def search_robust(space: SearchSpace, kind: str, vloads: VertexLoads, params: Co
         warm: first find the working set on about this many candidates spread over the footprint
             (0: start from the nominal cases on all candidates) ...
         lattices: ... on this many lattices (bins shifted by half a side), their working sets joined.
+        max_expansions: stop each round's search after this many node tuples (``--search-budget``; None: no budget).
+        decided_below: stop a round on all candidates once its bound is below this press (N): the working set's key bounds
+            the full key, so no configuration holds over the set (as the nominal search's ``decided_below``).
     """
     t0 = time.perf_counter()
     deadline = math.inf if time_limit_s <= 0 else t0 + time_limit_s
@@ -177,13 +181,15 @@ def search_robust(space: SearchSpace, kind: str, vloads: VertexLoads, params: Co
             small = SearchSpace(space.points[sub], space.normals[sub], space.cells[sub], space.com, space.radius, space.hull_rule,
                                 space.spacing, space.footprint, space.stroke, **_extra(space))
             pre = _generate(small, kind, vloads, params, f_max, n, _Rounds(work=state.work.copy()),
-                            t0 + 0.25 * time_limit_s if time_limit_s > 0 else math.inf, None, seed, max_rounds, per_screw, group)
+                            t0 + 0.25 * time_limit_s if time_limit_s > 0 else math.inf, None, seed, max_rounds, per_screw, group,
+                            max_expansions)
             state.work = pre.work
             state.times.extend(pre.times)
             for k, v in pre.counts.items():
                 state.counts[k] = state.counts.get(k, 0) + v
     warm_rounds = len(state.times)
-    state = _generate(space, kind, vloads, params, f_max, n, state, deadline, progress, seed, max_rounds, per_screw, group)
+    state = _generate(space, kind, vloads, params, f_max, n, state, deadline, progress, seed, max_rounds, per_screw, group, max_expansions,
+                      decided_below)
     last, best = state.last, state.best
     if last is None:
         out = SearchOutcome(n, None, -math.inf, -math.inf, math.inf, False, time.perf_counter() - t0, {})

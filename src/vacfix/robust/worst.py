@@ -84,10 +84,12 @@ def _per_screw(values: NDArray[np.float64], screw: NDArray[np.int64], n_screws: 
     """(S,) the smallest value of each screw's cases and (S,) which case."""
     best = np.full(n_screws, math.inf)
     which = np.full(n_screws, -1, dtype=np.int64)
-    for k in range(values.size):
-        s = int(screw[k])
-        if which[s] < 0 or values[k] < best[s]:
-            best[s], which[s] = values[k], k
+    if values.size:
+        order = np.lexsort((np.arange(values.size), values, screw))  # by screw, then value, then case: the first smallest first
+        sorted_screw = screw[order]
+        rows = order[np.flatnonzero(np.r_[True, sorted_screw[1:] != sorted_screw[:-1]])]
+        which[screw[rows]] = rows
+        best[screw[rows]] = values[rows]
     return best, which
 
 
@@ -217,7 +219,7 @@ class RobustAssessment:
         return text
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON view for plan.json (``configurations[n].robust``)."""
+        """Plain-JSON view for plan.json (``robustness.configurations[n]``)."""
         return {
             "judge": self.kind, "press_n": self.press_n, "uncertainty": self.uncertainty.to_dict(), "samples": self.samples,
             "holds_nominal": self.holds_nominal, "holds_worst": self.holds_worst, "worst_threshold_n": _num(self.worst_n),
