@@ -1,7 +1,8 @@
 """The ``vacfix`` command line: a thin layer over the Python API.
 
 Exit codes: 0 success (a plan holds every screw), 1 the best plan still
-fails some screw, 2 bad input (one line naming the flag, file or field and
+fails some screw (with ``--robust``: also when its worst case over the
+uncertainty set fails one), 2 bad input (one line naming the flag, file or field and
 the fix; no traceback; nothing written), 3 an unexpected error (a short
 message; the traceback is written to a file), 130 interrupted (Ctrl-C),
 143 terminated (SIGTERM). The exit code is the same whether or not stdout
@@ -94,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    restore = install_signal_handlers()
+    restore = install_signal_handlers(keep_blocked=argv is None)
     robust_streams()
     debug = False
     try:

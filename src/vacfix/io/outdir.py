@@ -202,7 +202,7 @@ def _clear_async() -> None:
         pass
 
 
-def install_signal_handlers() -> Callable[[], None]:
+def install_signal_handlers(keep_blocked: bool = False) -> Callable[[], None]:
     """SIGINT -> KeyboardInterrupt, SIGTERM -> Terminated, both remembered; returns a restore function.
 
     Where the system allows (POSIX), SIGINT and SIGTERM are blocked in every
@@ -217,6 +217,11 @@ def install_signal_handlers() -> Callable[[], None]:
     signal while the first is handled quits at once. A SIGINT that the process
     inherited as ignored (a background job) stays ignored. Outside the main
     thread nothing is installed.
+
+    ``keep_blocked`` (the program, not a caller of ``main([...])``): the restore
+    function leaves SIGINT and SIGTERM blocked, so a signal that comes after the
+    command has finished (while the process exits) is discarded and the exit code
+    is the command's, not a death by the signal.
     """
     import threading
 
@@ -239,7 +244,7 @@ def install_signal_handlers() -> Callable[[], None]:
 
     def restore() -> None:
         _generation[0] += 1
-        if mask is not None:
+        if mask is not None and not keep_blocked:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         if _received:
             _clear_async()
