@@ -72,3 +72,23 @@ def test_both_profiles_report_all_three_models(casing_part, profile):
         assert v.judge == p.judge
         assert v.verdict is (v.point if profile == "paper" else v.compliance)
         assert v.compliance.threshold <= v.lp.threshold * (1 + 1e-7) + 1e-7  # the LP bounds the judge
+
+
+def test_a_flat_part_under_light_screws_gets_a_configuration_before_any_proof():
+    """Every bound 'never fails': best-first alone expanded 370,000 node tuples without reaching a
+    leaf; the seed's lattice enumeration gives it a configuration at once."""
+    import trimesh
+
+    from vacfix.config import Config
+    from vacfix.inputs.screws import Screw
+    from vacfix.pipeline import plan
+
+    box = trimesh.creation.box(extents=(200, 140, 30))
+    box.apply_translation([0, 0, 15])
+    down = np.array([0, 0, -1.0])
+    screws = [Screw("a", np.array([0.0, 0.0, 30.0]), down), Screw("b", np.array([-40.0, 10.0, 30.0]), down)]
+    p = plan(box, screws, mass_kg=0.5, config=Config(grid_mm=5.0, n_min=3, n_max=3, time_limit_s=0, search_budget=2_000))
+    s = p.searches[3]
+    assert s.config is not None and s.worst >= 18.0
+    assert p.by_n[3] is not None and p.by_n[3].holds_all
+    assert not any("no admissible" in w or "support region" in w for w in p.warnings)

@@ -312,25 +312,26 @@ def _search_warnings(searches: dict[int, SearchOutcome], by_n: dict[int, Configu
                      cup: CupModel, space: SearchSpace, judge: Judge) -> list[str]:
     out: list[str] = []
     for n, res in searches.items():
-        if not res.proven:
+        if not res.proven and res.config is not None:
             by_budget = cfg.search_budget is not None and res.counts.get("expanded", 0) >= cfg.search_budget
             if cfg.time_limit_s > 0 and res.bound < cfg.press_n and not by_budget and n < max(searches):
                 out.append(f"the {n}-module search stopped once no {n}-module configuration could hold at {cfg.press_n:g} N "
                            f"(bound {fmt_press(res.bound)} N; best found {fmt_press(res.worst)} N, after {res.time_s:.1f} s): "
                            f"{n} modules are ruled out; --time-limit 0 finds the exact best {n}-module configuration")
-                if res.config is None:
-                    out.append(_why_none(n, cfg, cup, space, judge))
                 continue
             why = (f"at its search budget of {cfg.search_budget:,} node tuples" if by_budget
                    else f"at its time limit after {res.time_s:.1f} s")
             fix = "without --search-budget and with --time-limit 0" if by_budget else "with --time-limit 0"
-            out.append(
-                f"the {n}-module search stopped {why}: the best found holds to "
-                f"{fmt_press(res.worst)} N and no {n}-module configuration holds more than {fmt_press(res.bound)} N "
-                f"(gap {fmt_press(res.gap)} N); rerun {fix} to prove the optimum"
-            )
+            if math.isinf(res.bound) and not math.isinf(res.worst):
+                bound = f"the bound is still 'never fails' (some {n}-module configuration might hold at any press)"
+            else:
+                bound = f"no {n}-module configuration holds more than {fmt_press(res.bound)} N (gap {fmt_press(res.gap)} N)"
+            out.append(f"the {n}-module search stopped {why}: the best found holds to {fmt_press(res.worst)} N and {bound}; "
+                       f"rerun {fix} to prove the optimum")
         if res.config is None:
-            out.append(_why_none(n, cfg, cup, space, judge))
+            out.append(_why_none(n, cfg, cup, space, judge) if res.proven else
+                       f"the {n}-module search found no admissible configuration before it stopped, and proved none impossible: "
+                       f"rerun with --time-limit 0 to decide")
     chosen = by_n.get(chosen_n) if chosen_n is not None else None
     if chosen is not None:
         for m, extra in ((n, r) for n, r in searches.items() if n < chosen.n):

@@ -23,6 +23,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
@@ -375,6 +376,29 @@ def search(
     return SearchOutcome(n, config, worst, margin, bound, proven, deadline.elapsed(), counts)
 
 
+SEED_ENUMERATED = {1: 200, 2: 60, 3: 30, 4: 16}
+"""Lattice sizes whose every n-subset is scored when the seed's sub-search found no configuration."""
+
+
+def _positions(order: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Tree position of each candidate (the inverse of the tree order)."""
+    pos_of = np.empty(order.size, dtype=np.int64)
+    pos_of[order] = np.arange(order.size)
+    return pos_of
+
+
+def _enumerate_lattice(space: SearchSpace, n: int, problem: kernels.Problem, state: kernels.State, order: NDArray[np.int64]) -> None:
+    """Every n-subset of a small lattice, scored: an incumbent where best-first found none in its budget.
+
+    Where every configuration's bound is 'never fails' (a flat part under light screws), best-first
+    order expands the largest node tuples first and can reach no leaf for a long time; a few thousand
+    spread-out configurations give it a bar to prune against."""
+    small = _lattice(space.points, SEED_ENUMERATED[n])
+    pos = _positions(order)[small]
+    for combo in combinations(range(small.size), n):
+        kernels.consider(problem, state, pos[list(combo)])
+
+
 def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, state: kernels.State, order: NDArray[np.int64],
           deadline: Deadline) -> None:
     """A first incumbent: the exact optimum over a coarse lattice, then local moves."""
@@ -387,9 +411,9 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
         # A fixed amount of work, so that the first incumbent does not depend on the machine's speed.
         sub_state, _ = _run(sub_problem, sub_state, Deadline(0.0), None, "seed", max_expansions=SEED_EXPANSIONS)
         if sub_state.ist[kernels.FOUND]:
-            pos_of = np.empty(c, dtype=np.int64)
-            pos_of[order] = np.arange(c)
-            kernels.consider(problem, state, pos_of[sub_state.inc_ids[:n]])
+            kernels.consider(problem, state, _positions(order)[sub_state.inc_ids[:n]])
+    if not state.ist[kernels.FOUND]:
+        _enumerate_lattice(space, n, problem, state, order)
     if not state.ist[kernels.FOUND]:
         return
     # Neighbours within a few lattice steps, as tree positions.
