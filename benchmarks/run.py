@@ -316,12 +316,71 @@ def section_script(name: str, quick: bool, results: dict[str, Any]) -> list[str]
     return [f"## {name.capitalize()} (benchmarks/{script.name})", "", body]
 
 
+def _row(results: dict[str, Any], case: str, profile: str, proof: bool) -> dict[str, Any] | None:
+    for r in results.get("plan", []):
+        if r.get("case") == case and r.get("profile") == profile and (r.get("time_limit") == PROOF_CAP_S) == proof and "error" not in r:
+            return r
+    return None
+
+
+def section_targets(results: dict[str, Any]) -> list[str]:
+    """The issues' targets beside what this run measured (met or not, with the number)."""
+    rows: list[tuple[str, str, str, bool | None]] = []
+
+    def add(what: str, target: str, value: float | None, ok: bool | None, unit: str = "s") -> None:
+        rows.append((what, target, "-" if value is None else f"{value:.1f} {unit}", ok))
+
+    ex = _row(results, "example", "default", False)
+    add("example, default profile, mesh loaded -> plan (3 s time limit)", "<= 2 s", ex and ex["plan_s"], ex and ex["plan_s"] <= 2.0)
+    fr = results.get("first_run", {})
+    for key, target, limit in (("demo_warm", "<= 10 s", 10.0), ("demo_first", "<= 30 s", 30.0)):
+        v = fr.get(key, {}).get("wall_s")
+        add(f"`vacfix demo` end to end, {'warm' if key == 'demo_warm' else 'first run (empty numba cache)'}", target, v,
+            None if v is None else v <= limit)
+    proofs = [r for r in results.get("plan", []) if r.get("profile") == "default" and r.get("time_limit") == PROOF_CAP_S and "error" not in r]
+    for r in proofs:
+        b3 = r["by_n"].get("3", {})
+        add(f"{r['case']}: default profile to proof", "<= 10 s, gap 0", r["plan_s"], bool(b3.get("proven", True)) and r["plan_s"] <= 10.0)
+    pp = _row(results, "example", "paper", False)
+    ppp = _row(results, "example", "paper", True)
+    add("example, paper profile (3 s limit)", "<= 5 s", pp and pp["plan_s"], pp and pp["plan_s"] <= 5.0)
+    if ppp:
+        proven = ppp["by_n"].get("3", {}).get("proven")
+        add("example, paper profile to proof", "proven, same optimum", ppp["plan_s"], bool(proven))
+    for r in results.get("search", {}).get("rows", []):
+        if r.get("plate") == [180, 130] and "error" not in r:
+            add(f"flat 180 x 130 plate, {r['candidates']:,} candidates, 3-module search", "proven in <= 10 s", r["search_s"],
+                bool(r["proven"]) and r["search_s"] <= 10.0)
+    lines = ["## Targets (issues 14 and 16) in this run", "",
+             "| what | target | measured | met |", "|---|---|---:|---|"]
+    lines += [f"| {w} | {t} | {v} | {'-' if ok is None else ('yes' if ok else '**no**')} |" for w, t, v, ok in rows]
+    lines += ["", "The report (write_report_files <= 3 s, report.html < 3 MB), the access checks (<= 1.5x) and the robust search",
+              "(<= 3x) have their targets in their own sections below. Times are wall times on a shared 2-core machine; compare",
+              "rows within one run (the calibration workload at the start and the end says how loaded it was)."]
+    return lines
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", default=",".join(SECTIONS), help=f"comma-separated sections [{','.join(SECTIONS)}]")
     ap.add_argument("--no-write", action="store_true", help="print only; do not update docs/benchmarks.md")
+    ap.add_argument("--refresh-targets", action="store_true",
+                    help="only rewrite the targets table of docs/benchmarks.md from benchmarks/results.json")
     args = ap.parse_args()
+    if args.refresh_targets:
+        doc = (REPO / "docs" / "benchmarks.md").read_text(encoding="utf-8").split("\n")
+        table = section_targets(json.loads((REPO / "benchmarks" / "results.json").read_text()))
+        start = next((i for i, line in enumerate(doc) if line.startswith("## Targets")), None)
+        if start is None:
+            at = next(i for i, line in enumerate(doc) if line.startswith("## "))
+            doc[at:at] = table + [""]
+        else:
+            end = next((i for i in range(start + 1, len(doc)) if doc[i].startswith("## ")), len(doc))
+            doc[start:end] = table + [""]
+        (REPO / "docs" / "benchmarks.md").write_text("\n".join(doc), encoding="utf-8")
+        print("\n".join(table))
+        return 0
     only = [s for s in args.only.split(",") if s]
     results: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
                                "date": time.strftime("%Y-%m-%d"), "quick": args.quick}
@@ -342,6 +401,8 @@ def main() -> int:
         lines += part + ["", f"_({name}: {time.perf_counter() - t0:.0f} s)_", ""]
         print("\n".join(part), flush=True)
     cal1 = calibration()
+    at = next(i for i, line in enumerate(lines) if line.startswith("## "))
+    lines[at:at] = section_targets(results) + [""]
     lines.append(f"Calibration workload at the end: {cal1:.2f} s (start {cal0:.2f} s); load average {os.getloadavg()[0]:.1f}.")
     results["calibration_s"] = [cal0, cal1]
     if not args.no_write:
