@@ -2,7 +2,7 @@
 
     python benchmarks/run.py                 # everything; writes docs/benchmarks.md and benchmarks/results.json
     python benchmarks/run.py --quick         # fewer and smaller rows
-    python benchmarks/run.py --only plan,search
+    python benchmarks/run.py --only plan,search    # only these sections, put in place in the last full run's document
 
 Sections (each row runs in its own subprocess, so its time and peak memory are its own):
 
@@ -12,7 +12,7 @@ Sections (each row runs in its own subprocess, so its time and peak memory are i
   ``pip install``, compilation included) and warm; the compilation alone.
 * ``search``: the 3-module search on flat plates of growing size (500 -> 5,000 candidates), to
   proof or to a stated gap, against an exhaustive scan with the same judge (no pruning).
-* ``candidates``, ``report``, ``robust``, ``access``: the sections written beside this file
+* ``candidates``, ``report``, ``robust``, ``access``, ``batch``: the sections written beside this file
   (``*_cases.py``), run as they are.
 
 A calibration workload (a fixed numpy SVD loop) is timed at the start and the end: this shared
@@ -37,7 +37,7 @@ REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
 PROOF_CAP_S = 120.0
 """The 'to proof' rows stop here (the row then says 'no' under proven and gives the gap)."""
-SECTIONS = ("plan", "first-run", "search", "candidates", "report", "robust", "access")
+SECTIONS = ("plan", "first-run", "search", "candidates", "report", "robust", "access", "batch")
 
 
 # --- child side ------------------------------------------------------------------------
@@ -323,6 +323,26 @@ def _row(results: dict[str, Any], case: str, profile: str, proof: bool) -> dict[
     return None
 
 
+def _merge(doc: list[str], new: list[str], note: str) -> list[str]:
+    """The document with each section of ``new`` (from its '## ' title to the next) put in place of the old one."""
+    blocks: list[list[str]] = []
+    for line in new:
+        if line.startswith("## "):
+            blocks.append([line])
+        elif blocks:
+            blocks[-1].append(line)
+    for block in blocks:
+        body = [*block[:1], note, *block[1:]]
+        start = next((i for i, line in enumerate(doc) if line == block[0]), None)
+        if start is None:
+            doc += [""] + body
+            continue
+        end = next((i for i in range(start + 1, len(doc)) if doc[i].startswith("## ") or doc[i].startswith("Calibration workload")),
+                   len(doc))
+        doc[start:end] = body
+    return doc
+
+
 def section_targets(results: dict[str, Any]) -> list[str]:
     """The issues' targets beside what this run measured (met or not, with the number)."""
     rows: list[tuple[str, str, str, bool | None]] = []
@@ -401,10 +421,24 @@ def main() -> int:
         lines += part + ["", f"_({name}: {time.perf_counter() - t0:.0f} s)_", ""]
         print("\n".join(part), flush=True)
     cal1 = calibration()
+    results["calibration_s"] = [cal0, cal1]
+    footer = f"Calibration workload at the end: {cal1:.2f} s (start {cal0:.2f} s); load average {os.getloadavg()[0]:.1f}."
+    doc_path, json_path = REPO / "docs" / "benchmarks.md", REPO / "benchmarks" / "results.json"
+    if set(only) != set(SECTIONS) and doc_path.exists() and json_path.exists():
+        # Some sections only: replace them in the last full run's document and results.
+        old = json.loads(json_path.read_text())
+        results = {**old, **{k: v for k, v in results.items() if k not in ("date", "machine", "calibration_s")},
+                   f"rerun_{results['date']}": {"sections": only, "calibration_s": [cal0, cal1]}}
+        lines = _merge(doc_path.read_text(encoding="utf-8").split("\n"), lines,
+                       f"_(rerun of {', '.join(only)} on {time.strftime('%Y-%m-%d %H:%M')}: calibration {cal0:.2f} s / {cal1:.2f} s)_")
+    else:
+        lines.append(footer)
+    start = next((i for i, line in enumerate(lines) if line.startswith("## Targets")), None)
+    if start is not None:
+        end = next(i for i in range(start + 1, len(lines)) if lines[i].startswith("## "))
+        del lines[start:end]
     at = next(i for i, line in enumerate(lines) if line.startswith("## "))
     lines[at:at] = section_targets(results) + [""]
-    lines.append(f"Calibration workload at the end: {cal1:.2f} s (start {cal0:.2f} s); load average {os.getloadavg()[0]:.1f}.")
-    results["calibration_s"] = [cal0, cal1]
     if not args.no_write:
         (REPO / "docs" / "benchmarks.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
         (REPO / "benchmarks" / "results.json").write_text(json.dumps(results, indent=1, default=str) + "\n", encoding="utf-8")

@@ -130,8 +130,24 @@ def _unsafe_dirs() -> list[str]:
 
 
 def _safe(frame: FrameType | None) -> bool:
-    name = frame.f_code.co_filename if frame is not None else ""
-    return _critical[0] == 0 and not any(name.startswith(d) for d in _UNSAFE)
+    """Whether an exception may be raised in the main thread where it now runs.
+
+    Not in vacfix's own code (it checks at its own points), and not anywhere below numba, llvmlite
+    or an import in the stack: an exception raised into numba's dispatcher or cache loading, or into
+    the import machinery's locks, has crashed the process on the way out (SIGSEGV, measured: 1 in
+    about 40 SIGTERMs in the first second of a run under load)."""
+    if _critical[0] != 0 or frame is None:
+        return _critical[0] == 0
+    if any(frame.f_code.co_filename.startswith(d) for d in _UNSAFE):
+        return False
+    below = _UNSAFE[1:]
+    f: FrameType | None = frame
+    while f is not None:
+        name = f.f_code.co_filename
+        if name.startswith("<frozen importlib") or any(name.startswith(d) for d in below):
+            return False
+        f = f.f_back
+    return True
 
 
 def _kind() -> type[BaseException]:
