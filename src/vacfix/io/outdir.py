@@ -114,11 +114,21 @@ _UNSAFE: list[str] = []
 
 
 def _unsafe_dirs() -> list[str]:
-    """Where an interrupt must not be raised: vacfix's own modules (they call numba kernels), numba, llvmlite."""
+    """Where an interrupt must not be raised: vacfix's own modules (they call numba kernels), the
+    threading machinery, numba, llvmlite."""
     if not _UNSAFE:
         import importlib.util
 
         _UNSAFE.append(os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep)
+        import concurrent.futures
+        import queue
+        import threading
+
+        # Thread bookkeeping: an exception raised inside Thread.start or a pool's queue can leave a
+        # thread half-started and the run waiting for it for ever (measured: scipy's k-d query pool).
+        for mod in (threading, queue):
+            _UNSAFE.append(os.path.abspath(mod.__file__ or ""))
+        _UNSAFE.append(os.path.dirname(os.path.abspath(concurrent.futures.__file__ or "")) + os.sep)
         for name in ("numba", "llvmlite"):
             try:
                 spec = importlib.util.find_spec(name)
@@ -133,9 +143,10 @@ def _safe(frame: FrameType | None) -> bool:
     """Whether an exception may be raised in the main thread where it now runs.
 
     Not in vacfix's own code (it checks at its own points), and not anywhere below numba, llvmlite
-    or an import in the stack: an exception raised into numba's dispatcher or cache loading, or into
-    the import machinery's locks, has crashed the process on the way out (SIGSEGV, measured: 1 in
-    about 40 SIGTERMs in the first second of a run under load)."""
+    or an import or a thread's start in the stack: an exception raised into numba's dispatcher or
+    cache loading, or into the import machinery's locks, has crashed the process on the way out
+    (SIGSEGV, measured: 1 in about 40 SIGTERMs in the first seconds of a run under load), and one
+    raised inside Thread.start under scipy's k-d query left the run waiting for ever."""
     if _critical[0] != 0 or frame is None:
         return _critical[0] == 0
     if any(frame.f_code.co_filename.startswith(d) for d in _UNSAFE):
