@@ -179,19 +179,24 @@ class Simulator:
     def settle(self) -> Pose:
         """Reset, let the part settle under gravity with suction on, and return the settled pose.
 
-        Runs ``settle_s``, then on until the part has stayed slower than
+        Sets the part down over ``place_s`` (its weight taken off at first, then
+        handed to the balloons linearly), runs ``settle_s``, then on until the part has stayed slower than
         ``settle_speed_mm_s`` (and ``settle_speed_mm_s`` deg/s) for
         ``settle_window_s``, at most ``settle_max_s`` in all. The seals are not
         watched while settling (the contacts form in the first steps).
         """
         p = self.params
         self.reset()
-        n_min = int(round(p.settle_s / p.timestep))
-        n_max = max(n_min, int(round(p.settle_max_s / p.timestep)))
+        n_place = int(round(p.place_s / p.timestep))
+        n_min = n_place + int(round(p.settle_s / p.timestep))
+        n_max = max(n_min, n_place + int(round(p.settle_max_s / p.timestep)))
         n_window = max(1, int(round(p.settle_window_s / p.timestep)))
+        weight = float(self.model.body_mass[self.body]) * -float(self.model.opt.gravity[2])
+        lift = self.data.xfrc_applied[self.body]  # a view: force at the COM, world frame
         quiet = 0
         k = 0
         while k < n_max:
+            lift[2] = weight * (1.0 - k / n_place) if k < n_place else 0.0
             self.mj.mj_step(self.model, self.data)
             k += 1
             if k >= n_min - n_window:
@@ -199,6 +204,7 @@ class Simulator:
                 quiet = quiet + 1 if (lin < p.settle_speed_mm_s and ang < p.settle_speed_mm_s) else 0
                 if k >= n_min and quiet >= n_window:
                     break
+        lift[2] = 0.0
         self.time_s = k * p.timestep
         self.settle_steps = k
         self.settled = quiet >= n_window

@@ -156,9 +156,17 @@ class SimParams:
     needs fewer iterations (it warm-starts from a converged answer)."""
     impratio: float = 10.0
     """Friction-to-normal impedance ratio (elliptic cones): stiffer friction."""
+    place_s: float = 0.5
+    """The part is set down gently: an upward force at its COM cancels its weight
+    at first and falls linearly to zero over this long (s). Dropped at once (0),
+    a tall part on two cups rocks its rings open and closed while it settles and
+    comes to rest with friction locked in (measured: twice the bending moment the
+    springs alone give, and a seal lost at half the press); set down, it settles
+    into the springs' state."""
     settle_s: float = 0.3
-    """Shortest settling time under gravity with suction on before a press (s);
-    the bundled example's 2- and 3-cup plans (30 N/mm) are still by then."""
+    """Shortest settling time under gravity with suction on before a press (s),
+    counted after ``place_s``; the bundled example's 2- and 3-cup plans (30 N/mm)
+    are still by then."""
     settle_max_s: float = 2.0
     """Longest settling time (s): settling goes on past ``settle_s`` until the part is still."""
     settle_speed_mm_s: float = 0.01
@@ -202,7 +210,7 @@ class SimParams:
             "pad_mass_ratio": self.pad_mass_ratio > 0, "damping_ratio": self.damping_ratio >= 0,
             "contact_impedance": 0 < self.contact_impedance < 1, "timestep": self.timestep > 0,
             "noslip_iterations": self.noslip_iterations >= 0, "solver_tolerance": self.solver_tolerance > 0,
-            "impratio": self.impratio >= 1, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
+            "impratio": self.impratio >= 1, "place_s": self.place_s >= 0, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
             "settle_speed_mm_s": self.settle_speed_mm_s > 0, "settle_window_s": self.settle_window_s >= 0,
             "ramp_s": self.ramp_s > 0, "hold_s": self.hold_s >= 0, "tol_mm": self.tol_mm > 0, "tol_deg": self.tol_deg > 0,
             "threshold_max_n": self.threshold_max_n > 0, "threshold_rate_n_s": self.threshold_rate_n_s > 0,
