@@ -11,11 +11,16 @@ run it:
   but before anything of the report package is imported (its imports count);
 - ``warm``: a second call in the same process (every import and font cache in place).
 
+The cold call is timed with the bytecode cache in place, as after ``pip install``
+(which compiles every module): a priming child writes it first, into a private
+``PYTHONPYCACHEPREFIX``. The column "cold, no .pyc" repeats it with
+``PYTHONDONTWRITEBYTECODE`` set and an empty cache prefix: every import compiled
+from source (the worst case, an install without bytecode).
+
 Wall and CPU seconds are both given (CPU includes the worker thread that encodes
 PNGs and compresses plotly.js): the machine may be shared, and then wall time
 says more about the neighbours than about vacfix. The targets: write_report_files
-within 3 s, report.html under 3 MB. With ``PYTHONDONTWRITEBYTECODE`` set, every
-import compiles from source in the child; the table says so.
+within 3 s, report.html under 3 MB.
 
 For ``benchmarks/run.py``: ``CASES`` maps each case's name to its function, and
 ``table(results)`` formats what they return.
@@ -87,6 +92,16 @@ def _child(plan_dir: str, out_dir: str, with_mesh: bool) -> dict[str, Any]:
     }
 
 
+def _run_child(plan_dir: Path, out_dir: Path, with_mesh: bool, env: dict[str, str]) -> dict[str, Any]:
+    """One fresh interpreter: read the plan, then write the report twice (cold, warm)."""
+    out_dir.mkdir(exist_ok=True)
+    code = f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); import report_cases as r; " \
+           f"print(json.dumps(r._child({str(plan_dir)!r}, {str(out_dir)!r}, {with_mesh!r})))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    row: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
+    return row
+
+
 def _measure(profile: str, with_mesh: bool) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="vacfix-report-bench-") as tmp:
         plan_dir = Path(tmp) / "plan"
@@ -96,10 +111,12 @@ def _measure(profile: str, with_mesh: bool) -> dict[str, Any]:
         t = time.perf_counter()
         _plan_example(plan_dir, profile)
         plan_s = time.perf_counter() - t
-        code = f"import json, sys; sys.path.insert(0, {str(REPO / 'benchmarks')!r}); import report_cases as r; " \
-               f"print(json.dumps(r._child({str(plan_dir)!r}, {str(out_dir)!r}, {with_mesh!r})))"
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        row: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
+        cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        _run_child(plan_dir, Path(tmp) / "prime", with_mesh, cached)  # writes the bytecode, as pip install does
+        row = _run_child(plan_dir, out_dir, with_mesh, cached)
+        source = _run_child(plan_dir, Path(tmp) / "source", with_mesh, {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPYCACHEPREFIX": str(Path(tmp) / "empty")})
+        row["source_cold_wall_s"] = source["cold_wall_s"]
         row.update(profile=profile, mesh=with_mesh, plan_s=round(plan_s, 2), load=os.getloadavg()[0], cpus=os.cpu_count())
         return row
 
@@ -128,21 +145,21 @@ CASES: dict[str, Callable[[], dict[str, Any]]] = {
 
 def table(results: dict[str, dict[str, Any]]) -> str:
     """Markdown: per case the times (cold and warm, wall and CPU), report.html's size and its parts."""
-    head = ("| case | cold wall s | cold CPU s | warm wall s | warm CPU s | report.html MB | plotly.js | 3D data | images | "
-            "same bytes twice | load avg |")
-    lines = [head, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
+    head = ("| case | cold wall s | cold CPU s | cold, no .pyc, wall s | warm wall s | warm CPU s | report.html MB | plotly.js | "
+            "3D data | images | same bytes twice | load avg |")
+    lines = [head, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
     for name, r in results.items():
         f = r["files"]
         p = r["html_parts"]
         mb = f["report.html"] / 2**20
-        lines.append(f"| {name} | {r['cold_wall_s']:.2f} | {r['cold_cpu_s']:.2f} | {r['warm_wall_s']:.2f} | {r['warm_cpu_s']:.2f} | "
+        lines.append(f"| {name} | {r['cold_wall_s']:.2f} | {r['cold_cpu_s']:.2f} | {r.get('source_cold_wall_s', float('nan')):.2f} | {r['warm_wall_s']:.2f} | {r['warm_cpu_s']:.2f} | "
                      f"{mb:.2f}{'' if mb < TARGET_HTML_MB else ' (over)'} | {p.get('plotly-js', 0) / 1e6:.2f} MB | "
                      f"{p.get('scene-data', 0) / 1e3:.0f} kB | {p.get('images', 0) / 1e3:.0f} kB | {'yes' if r['identical'] else 'NO'} | "
                      f"{r['load']:.1f} on {r['cpus']} |")
     any_row = next(iter(results.values()), None)
     if any_row is not None:
         lines += ["", f"Targets: write_report_files <= {TARGET_S:g} s, report.html < {TARGET_HTML_MB:g} MB. "
-                  f"Bytecode cache in the child: {'on' if any_row['bytecode_cache'] else 'off (PYTHONDONTWRITEBYTECODE: imports compile)'}. "
+                  "Cold: a fresh interpreter with the bytecode cache in place, as after pip install. "
                   "Files of the first case: " + ", ".join(f"{k} {v / 1e3:.0f} kB" for k, v in any_row["files"].items()) + "."]
     return "\n".join(lines)
 
