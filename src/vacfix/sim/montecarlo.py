@@ -7,7 +7,7 @@ factor, each module's base shift in x and y (its contact slides on its seat
 plane), and per screw the press point (in the +- square normal to the axis)
 and the press direction (uniform over the cone's spherical cap). The part's
 inertia is the nominal one scaled with the mass. One scene is built per draw
-and every screw is pressed on it by :meth:`vacfix.sim.run.Simulator.hold`
+and every screw is pressed on it by :meth:`vacfix.sim.simulator.Simulator.hold`
 (settle, smooth ramp to the required press, hold), the same loop and pass
 criterion as the plan's MuJoCo check. Seeded: the same seed gives the same
 draws.
@@ -29,8 +29,10 @@ from vacfix.inputs.screws import Screw
 from vacfix.models.frames import tangent_basis
 from vacfix.robust.uncertainty import UncertaintySet
 from vacfix.robust.worst import shift_contacts
-from vacfix.sim.run import PressLoad, Simulator
-from vacfix.sim.scene import SimParams, scene_from_contacts
+from vacfix.sim.params import SimParams
+from vacfix.sim.press import PressLoad
+from vacfix.sim.scene import scene_from_contacts
+from vacfix.sim.simulator import Simulator
 
 
 @dataclass(frozen=True)
@@ -96,7 +98,8 @@ def draw_members(uset: UncertaintySet, n_draws: int, mass_kg: float, mu: float, 
         sn = np.sqrt(np.maximum(0.0, 1.0 - c * c))
         psi = g.uniform(0.0, 2 * np.pi, d)
         axes[:, k] = c[:, None] * a + (sn * np.cos(psi))[:, None] * t1 + (sn * np.sin(psi))[:, None] * t2
-    return Draws(mass, com, mus, scale, ratio, place, shift, axes)
+    return Draws(mass_kg=mass, com_shift=com, mu=mus, stiffness_scale=scale, stiffness_ratio=ratio, placement=place,
+                 press_shift=shift, press_axis=axes)
 
 
 @dataclass(frozen=True)
@@ -231,6 +234,7 @@ def monte_carlo_plan(plan: Any, uset: UncertaintySet, n_draws: int, *, n: int | 
 
     scene = scene_from_plan(plan, n, mesh)
     cfg = plan.configurations[n or plan.chosen_n]
-    return monte_carlo(np.asarray(cfg.points, dtype=np.float64), np.asarray(cfg.normals, dtype=np.float64), float(plan.mass_kg),
-                       np.asarray(plan.com, dtype=np.float64), scene.inertia, plan.screws, plan.cup, uset, float(plan.config.press_n),
-                       n_draws, seed=seed, params=params or default_params(plan), progress=progress)
+    return monte_carlo(points=np.asarray(cfg.points, dtype=np.float64), normals=np.asarray(cfg.normals, dtype=np.float64),
+                       mass_kg=float(plan.mass_kg), com=np.asarray(plan.com, dtype=np.float64), inertia=scene.inertia,
+                       screws=plan.screws, cup=plan.cup, uset=uset, press_n=float(plan.config.press_n), n_draws=n_draws,
+                       seed=seed, params=params or default_params(plan), progress=progress)

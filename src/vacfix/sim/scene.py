@@ -76,15 +76,16 @@ judge names:
   the solver runs at tolerance 1e-12 (:attr:`SimParams.solver_tolerance`).
 
 Everything comes from the plan (cup file, part, config); :class:`SimParams`
-holds the numerical choices with documented defaults.
+(:mod:`vacfix.sim.params`) holds the numerical choices with documented
+defaults, and :mod:`vacfix.sim.mjcf` writes the MJCF text (:func:`scene_xml`);
+both stay importable from here.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
-from xml.sax.saxutils import escape
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,6 +93,8 @@ from numpy.typing import NDArray
 from vacfix.errors import ConfigError
 from vacfix.inputs.cups import CupModel
 from vacfix.io.plan_file import PlanFile
+from vacfix.sim.mjcf import ring_sphere_names, scene_xml
+from vacfix.sim.params import SimParams
 
 MM = 1e-3
 """Metres per millimetre."""
@@ -104,122 +107,6 @@ def require_mujoco() -> Any:
     except ImportError:
         raise ConfigError("the dynamic check needs MuJoCo: pip install 'vacfix[sim]' (or pip install mujoco)") from None
     return mujoco
-
-
-@dataclass(frozen=True)
-class SimParams:
-    """Numerical choices of the MuJoCo scene and of the press runs.
-
-    The physics (stiffness, radius, f_max, mass, inertia) comes from the plan;
-    mu and the tolerances default to the plan's config when
-    :func:`vacfix.sim.simulate_plan` builds these parameters.
-    """
-
-    mu: float = 0.5
-    """Friction coefficient balloon/part (the plan's ``config.mu``)."""
-    ring_spheres: int = 12
-    """Spheres on each pad's ring (the area model's ring has 12 points)."""
-    centre_sphere: bool = False
-    """Add a sphere at the ring's centre (it carries load but no moment, so the
-    cup would peel before the judge's ring does; off by default)."""
-    sphere_ratio: float = 0.1
-    """Ring sphere radius as a fraction of the cup radius."""
-    pad_mass_ratio: float = 0.02
-    """Mass of each pad body as a fraction of the part's mass (a disk of the cup's
-    radius; weight compensated). Numerical only, as the armature."""
-    damping_ratio: float = 1.0
-    """Damping ratio zeta of each pad DOF carrying its 1/n share of the part
-    (:meth:`Scene.pad_damping`)."""
-    armature_steps: float = 1.0
-    """Armature of each pad joint = this x its damping x timestep, so that the
-    implicit damping changes a pad's velocity by at most 1/this of itself per
-    step. Lighter pads ring against their contacts in a limit cycle (measured
-    on a 0.5 kg box on 3 cups: 6 µm peak to peak without armature, 5 µm at
-    0.5 with a 1 % pad, none at 1)."""
-    contact_impedance: float = 0.99
-    """MuJoCo contact impedance d (solimp, constant): static contact stiffness
-    scales with 1 / (1 - d)."""
-    timestep: float = 0.0005
-    """Simulation step (s). 0.5 ms gives over ten steps per period of the stiffest
-    part mode of a light part (sqrt(n k_n / m) = 950 rad/s for 0.1 kg on 3 cups
-    of 30 N/mm, less with the pads' armature); the contacts' time constant is
-    2 steps."""
-    noslip_iterations: int = 0
-    """MuJoCo's no-slip solver passes. Off: with impratio 10 the soft friction
-    creeps by 3 µm/s at 97 % of the slide limit (0.3 % of the 1 mm tolerance
-    per second; ``tests/test_sim_known_answers.py`` bounds it), and no-slip
-    passes would double the cost of a step."""
-    solver_tolerance: float = 1e-12
-    """MuJoCo's solver tolerance. At the default 1e-8 a ring sphere carrying a
-    few nm of penetration near peel flickers out of contact (measured: open 17 %
-    of steps at 99 % of the peel press); at 1e-12 it does not, and the solver
-    needs fewer iterations (it warm-starts from a converged answer)."""
-    impratio: float = 10.0
-    """Friction-to-normal impedance ratio (elliptic cones): stiffer friction."""
-    place_s: float = 0.5
-    """The part is set down gently: an upward force at its COM cancels its weight
-    at first and falls linearly to zero over this long (s). Dropped at once (0),
-    a tall part on two cups rocks its rings open and closed while it settles and
-    comes to rest with friction locked in (measured: twice the bending moment the
-    springs alone give, and a seal lost at half the press); set down, it settles
-    into the springs' state."""
-    settle_s: float = 0.3
-    """Shortest settling time under gravity with suction on before a press (s),
-    counted after ``place_s``; the bundled example's 2- and 3-cup plans (30 N/mm)
-    are still by then."""
-    settle_max_s: float = 2.0
-    """Longest settling time (s): settling goes on past ``settle_s`` until the part is still."""
-    settle_speed_mm_s: float = 0.01
-    """'Still': COM speed below this (mm/s) and rotation rate below this (deg/s) ..."""
-    settle_window_s: float = 0.05
-    """... throughout this long (s)."""
-    ramp_s: float = 0.6
-    """Ramp from 0 to the required press (s): quasi-static, the balloons'
-    damping force (2 / omega_v) dF/dt is 0.2 N (1 % of 18 N) on the bundled
-    example at 30 N/mm (omega_v = sqrt(n k_n / m), the vertical mode)."""
-    hold_s: float = 0.3
-    """Hold at the required press (s)."""
-    tol_mm: float = 1.0
-    """Displacement tolerance of the COM from the settled pose (mm)."""
-    tol_deg: float = 1.0
-    """Tilt tolerance from the settled pose (degrees)."""
-    threshold_max_n: float = 80.0
-    """Largest press of the threshold ramp (N)."""
-    threshold_rate_n_s: float = 40.0
-    """Press rate of the rough threshold ramp (N/s)."""
-    threshold_refine_s: float = 1.5
-    """Duration of the second, slow threshold ramp from 0 to just above the rough
-    threshold (s; 0: no second ramp)."""
-    adhesion: bool = True
-    """Suction on (the vacuum actuators)."""
-    suction: Literal["centre", "adhesion"] = "centre"
-    """How the vacuum pulls: ``"centre"`` (default), f_max between pad and part at
-    the cup's centre along its normal (a ``general`` actuator on a site pair);
-    ``"adhesion"``, MuJoCo's adhesion actuator, which spreads f_max over the
-    pad's touching contacts, so its resultant follows them (see the module
-    docstring for why that is not the default)."""
-    seal_loss: bool = True
-    """A cup whose ring opens loses its vacuum for the rest of the run."""
-    seal_loss_s: float = 0.005
-    """How long a ring sphere must stay out of contact before the seal counts as
-    lost (s; ignores single-step contact flicker)."""
-
-    def __post_init__(self) -> None:
-        checks = {
-            "mu": self.mu >= 0, "ring_spheres": self.ring_spheres >= 3, "sphere_ratio": 0 < self.sphere_ratio < 0.5,
-            "pad_mass_ratio": self.pad_mass_ratio > 0, "damping_ratio": self.damping_ratio >= 0,
-            "contact_impedance": 0 < self.contact_impedance < 1, "timestep": self.timestep > 0,
-            "noslip_iterations": self.noslip_iterations >= 0, "solver_tolerance": self.solver_tolerance > 0,
-            "impratio": self.impratio >= 1, "place_s": self.place_s >= 0, "settle_s": self.settle_s >= 0, "settle_max_s": self.settle_max_s >= 0,
-            "settle_speed_mm_s": self.settle_speed_mm_s > 0, "settle_window_s": self.settle_window_s >= 0,
-            "ramp_s": self.ramp_s > 0, "hold_s": self.hold_s >= 0, "tol_mm": self.tol_mm > 0, "tol_deg": self.tol_deg > 0,
-            "threshold_max_n": self.threshold_max_n > 0, "threshold_rate_n_s": self.threshold_rate_n_s > 0,
-            "threshold_refine_s": self.threshold_refine_s >= 0,
-            "seal_loss_s": self.seal_loss_s >= 0, "suction": self.suction in ("centre", "adhesion"),
-        }
-        bad = [k for k, ok in checks.items() if not (ok and (isinstance(getattr(self, k), str) or math.isfinite(float(getattr(self, k)))))]
-        if bad:
-            raise ConfigError(f"simulation parameters out of range: {', '.join(f'{k}={getattr(self, k)!r}' for k in bad)}")
 
 
 def _cup_default(key: str) -> float:
@@ -366,105 +253,6 @@ def inertia_from_mesh(vertices: NDArray[np.float64], faces: NDArray[np.int64], m
     return np.asarray(inertia * MM * MM, dtype=np.float64)
 
 
-def _vec(v: NDArray[np.float64] | list[float] | tuple[float, ...]) -> str:
-    return " ".join(f"{float(x):.9g}" for x in v)
-
-
-def ring_sphere_names(j: int, p: SimParams) -> list[str]:
-    """Geom names of pad j's ring spheres (0-based j), in ring order."""
-    return [f"cup{j + 1}_ring{k}" for k in range(p.ring_spheres)]
-
-
-def scene_xml(scene: Scene, p: SimParams) -> str:
-    """The MJCF text of a scene (see the module docstring for what it models)."""
-    n_pads = scene.n_cups
-    dt = p.timestep
-    rho = p.sphere_ratio * scene.radius
-    d = p.contact_impedance
-    contact_solref = f"{2 * dt:.6g} 1"  # the shortest time constant MuJoCo keeps stable, critically damped
-    contact_solimp = f"{d:.6g} {d:.6g} 0.001"  # constant impedance: static stiffness m_eff / ((1 - d) tc^2)
-    pad_mass = p.pad_mass_ratio * scene.mass
-    # a thin disk (A + B = C), C a hair smaller so that printing 9 digits never breaks MuJoCo's A + B >= C
-    pad_inertia = (pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 4.0, pad_mass * scene.radius**2 / 2.0 * (1 - 1e-6))
-    stiff = scene.cup_stiffness()
-    damping = scene.pad_damping(p.damping_ratio)  # (n, 6)
-    frames = scene.frames()  # (n, 3, 3)
-    patch_half = 1.5 * scene.radius
-    patch_thick = 0.0005
-    parts = [
-        '<mujoco model="vacfix fixture">',
-        '  <compiler angle="radian"/>',
-        f'  <option timestep="{dt:.6g}" cone="elliptic" impratio="{p.impratio:.6g}" integrator="implicitfast" '
-        f'noslip_iterations="{p.noslip_iterations}" tolerance="{p.solver_tolerance:.3g}"/>',
-        '  <size memory="40M"/>',
-        '  <visual><headlight ambient="0.45 0.45 0.45" diffuse="0.6 0.6 0.6"/><rgba haze="1 1 1 1"/></visual>',
-        "  <default>",
-        '    <geom contype="0" conaffinity="0"/>',
-        '    <default class="pad"><geom rgba="0.13 0.4 0.67 1"/></default>',
-        "  </default>",
-    ]
-    if scene.mesh_file:
-        parts += ["  <asset>", f'    <mesh name="part" file="{escape(scene.mesh_file)}"/>', "  </asset>"]
-    inertia = scene.inertia
-    full = _vec((inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]))
-    parts += ["  <worldbody>", '    <light pos="0 0 1" dir="0 0 -1"/>', '    <body name="part" pos="0 0 0">', "      <freejoint/>",
-              f'      <inertial pos="{_vec(scene.com)}" mass="{scene.mass:.9g}" fullinertia="{full}"/>']
-    if scene.mesh_file:
-        parts.append('      <geom name="part_mesh" type="mesh" mesh="part" group="1" rgba="0.8 0.8 0.8 0.5"/>')
-    for j in range(n_pads):
-        c, rj = scene.contacts[j], frames[j]
-        centre = c + rj[:, 2] * patch_thick  # the patch's lower face in the contact plane
-        parts.append(f'      <geom name="part_pad{j + 1}" type="box" size="{patch_half:.6g} {patch_half:.6g} {patch_thick}" '
-                     f'pos="{_vec(centre)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" rgba="0.9 0.5 0.2 1"/>')
-        parts.append(f'      <site name="cup{j + 1}_vacuum_part" pos="{_vec(c)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" size="0.001"/>')
-    if scene.extra_part_geoms:
-        parts.append(scene.extra_part_geoms)
-    parts.append("    </body>")
-    names = ("t1", "t2", "n")
-    for j in range(n_pads):
-        c, rj = scene.contacts[j], frames[j]
-        parts.append(f'    <body name="cup{j + 1}" pos="{_vec(c)}" xyaxes="{_vec(rj[:, 0])} {_vec(rj[:, 1])}" gravcomp="1" childclass="pad">')
-        parts.append(f'      <inertial pos="0 0 0" mass="{pad_mass:.9g}" diaginertia="{_vec(pad_inertia)}"/>')
-        parts.append(f'      <site name="cup{j + 1}_vacuum" pos="0 0 0" size="0.001"/>')
-        for k, (ax, kind) in enumerate([((1, 0, 0), "slide"), ((0, 1, 0), "slide"), ((0, 0, 1), "slide"),
-                                        ((1, 0, 0), "hinge"), ((0, 1, 0), "hinge"), ((0, 0, 1), "hinge")]):
-            label = f"{'s' if kind == 'slide' else 'r'}{names[k % 3]}"
-            c_jk = float(damping[j, k])
-            parts.append(f'      <joint name="cup{j + 1}_{label}" type="{kind}" axis="{_vec(ax)}" pos="0 0 0" '
-                         f'stiffness="{stiff[k]:.9g}" damping="{c_jk:.9g}" armature="{p.armature_steps * c_jk * dt:.9g}"/>')
-        parts.append(f'      <geom name="cup{j + 1}_body" type="cylinder" size="{scene.radius:.6g} {2 * rho:.6g}" '
-                     f'pos="0 0 {-4 * rho:.6g}" group="1"/>')
-        for k, name in enumerate(ring_sphere_names(j, p)):
-            t = 2 * math.pi * k / p.ring_spheres
-            x, y = scene.radius * math.cos(t), scene.radius * math.sin(t)
-            parts.append(f'      <geom name="{name}" type="sphere" size="{rho:.6g}" pos="{x:.6g} {y:.6g} {-rho:.6g}"/>')
-        if p.centre_sphere:
-            parts.append(f'      <geom name="cup{j + 1}_centre" type="sphere" size="{rho:.6g}" pos="0 0 {-rho:.6g}"/>')
-        parts.append("    </body>")
-    if scene.extra_xml:
-        parts.append(scene.extra_xml)
-    parts.append("  </worldbody>")
-    if n_pads:
-        parts.append("  <contact>")
-        for j in range(n_pads):
-            geoms = ring_sphere_names(j, p) + ([f"cup{j + 1}_centre"] if p.centre_sphere else [])
-            for g in geoms:
-                parts.append(f'    <pair geom1="part_pad{j + 1}" geom2="{g}" condim="3" friction="{p.mu:.6g} {p.mu:.6g} 0 0 0" '
-                             f'solref="{contact_solref}" solimp="{contact_solimp}"/>')
-        parts.append("  </contact>")
-    parts.append("  <actuator>")
-    for j in range(n_pads):
-        if p.suction == "adhesion":
-            parts.append(f'    <adhesion name="suction{j + 1}" body="cup{j + 1}" ctrlrange="0 1" gain="{scene.f_max:.9g}"/>')
-        else:  # pulls the part's site towards the pad's along -n (the pad's z), the pad towards the part: equal and opposite
-            parts.append(f'    <general name="suction{j + 1}" site="cup{j + 1}_vacuum_part" refsite="cup{j + 1}_vacuum" gear="0 0 -1 0 0 0" '
-                         f'ctrlrange="0 1" gainprm="{scene.f_max:.9g}"/>')
-    if scene.extra_actuators:
-        parts.append(scene.extra_actuators)
-    parts += ["  </actuator>", "</mujoco>", ""]
-    return "\n".join(parts)
-
-
 def scene_from_plan(plan: PlanFile, n: int | None = None, mesh: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None,
                     mesh_file: str | None = None) -> Scene:
     """A scene for configuration n of a plan (default: the plan's).
@@ -503,15 +291,30 @@ def scene_from_plan(plan: PlanFile, n: int | None = None, mesh: tuple[NDArray[np
     )
 
 
-_MOVED = {"Simulator": "run", "Trace": "run", "simulate_plan": "run", "render_frames": "run", "model_verdicts": "run",
+_MOVED = {"Simulator": "simulator", "Trace": "press", "simulate_plan": "run", "render_frames": "frames", "model_verdicts": "run",
           "experiments": "experiments", "clamp_scene": "experiments", "run_cycles": "experiments"}
 
 
 def __getattr__(name: str) -> Any:
-    """Names that moved to ``vacfix.sim.run`` / ``vacfix.sim.experiments`` stay importable from here
+    """Names that moved to ``vacfix.sim.simulator``, ``vacfix.sim.press``, ``vacfix.sim.run``, ``vacfix.sim.frames`` and
+    ``vacfix.sim.experiments`` stay importable from here
     until every caller imports them from ``vacfix.sim``."""
     if name in _MOVED:
         import importlib
 
         return getattr(importlib.import_module(f"vacfix.sim.{_MOVED[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [
+    "MM",
+    "Scene",
+    "SimParams",
+    "cup_frames",
+    "inertia_from_mesh",
+    "require_mujoco",
+    "ring_sphere_names",
+    "scene_from_contacts",
+    "scene_from_plan",
+    "scene_xml",
+]
