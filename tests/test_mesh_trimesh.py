@@ -99,7 +99,7 @@ def test_topology_counts():
 
 
 def test_hash_collisions_fall_back_to_sorting_rows(monkeypatch):
-    from vacfix.inputs import mesh as mesh_module
+    from vacfix.inputs import mesh_clean as mesh_module  # where the vertex merge lives
 
     raw = soup(MESHES["torus"], 5, 3e-9, 2, 1, 1)
     expected = clean_mesh(raw, "soup")
