@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from vacfix.candidates.filters import (
     filter_below_com,
@@ -16,12 +17,90 @@ from vacfix.candidates.filters import (
 from vacfix.candidates.normals import estimate_normals
 from vacfix.candidates.raycast import VerticalRayCaster
 from vacfix.candidates.record import KEPT, STAGES, StageRecord
-from vacfix.candidates.sampling import cast_grid_rays
+from vacfix.candidates.sampling import GridSample, cast_grid_rays
 from vacfix.config import Config
 from vacfix.inputs.cups import SGB10, CupModel
 from vacfix.inputs.mesh import PosedMesh
 
 Progress = Callable[[str], None]
+
+
+def _drop(dropped: NDArray[np.int8], stage: str, alive: NDArray[np.bool_], keep: NDArray[np.bool_]) -> None:
+    """Mark the points in ``alive`` that ``keep`` rejects as dropped at ``stage`` (in place)."""
+    idx = np.flatnonzero(alive)
+    dropped[idx[~keep]] = STAGES.index(stage)
+
+
+def _grid_normals(sample: GridSample, cfg: Config) -> NDArray[np.float64]:
+    """(N, 3) normals of the grid points; with ``normal_neighbors='visible'`` the lowest hits use only each other."""
+    pts = sample.points
+    normals = estimate_normals(pts, cfg.k_neighbors, cfg.knn_ties)
+    if cfg.normal_neighbors == "visible":
+        low = sample.hit_order == 0
+        normals[low] = estimate_normals(pts[low], cfg.k_neighbors, cfg.knn_ties)
+    return normals
+
+
+def _step1_filters(
+    sample: GridSample, normals: NDArray[np.float64], z_com: float, cfg: Config, dropped: NDArray[np.int8]
+) -> NDArray[np.float64]:
+    """Inclination, visibility and below-COM, marking ``dropped``; returns (N,) inclination (degrees)."""
+    n = sample.points.shape[0]
+    keep_incl, angle = filter_inclination(normals, cfg.theta_deg)
+    _drop(dropped, "inclination", np.ones(n, bool), keep_incl)
+
+    alive = dropped == KEPT
+    _drop(dropped, "visibility", alive, filter_visibility(sample.hit_order[alive]))
+    alive = dropped == KEPT
+    _drop(dropped, "below_com", alive, filter_below_com(sample.points[alive], z_com))
+    return angle
+
+
+def _seal_stage(
+    caster: VerticalRayCaster, pts: NDArray[np.float64], cup: CupModel, cfg: Config, dropped: NDArray[np.int8], say: Progress
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Step 2 on the surviving points, marking ``dropped``.
+
+    Returns:
+        seal_ratio: (N,) fraction of seal-ring rays that hit (NaN where not evaluated);
+        disk_ok: (N,) the stricter disk test passed (True where off or not evaluated).
+    """
+    n = pts.shape[0]
+    alive = dropped == KEPT
+    say(f"step 2: seal ring on {int(alive.sum()):,} points")
+    seal_ratio = np.full(n, np.nan)
+    disk_ok = np.ones(n, dtype=bool)
+    keep_seal, ratio, ok = filter_seal(
+        caster,
+        pts[alive],
+        cup.radius_mm,
+        cfg.seal_rays,
+        cfg.seal_height_mm,
+        cfg.seal_ratio,
+        cfg.seal_disk_rays if cfg.seal_disk else 0,
+    )
+    seal_ratio[alive] = ratio
+    disk_ok[alive] = ok
+    _drop(dropped, "seal", alive, keep_seal)
+    return seal_ratio, disk_ok
+
+
+def _continuity_stage(
+    sample: GridSample, cup: CupModel, cfg: Config, dropped: NDArray[np.int8], say: Progress
+) -> NDArray[np.float64]:
+    """Step 3 on the surviving points, marking ``dropped``; returns (N,) max_dz (mm; NaN where not evaluated)."""
+    pts = sample.points
+    alive = dropped == KEPT
+    say(f"step 3: continuity on {int(alive.sum()):,} points")
+    if cfg.continuity_neighbors == "p3":
+        neighbours = pts[alive]
+    else:
+        neighbours = pts[sample.hit_order == 0]
+    max_dz = np.full(pts.shape[0], np.nan)
+    keep_cont, dz = filter_continuity(pts[alive], neighbours, cup.radius_mm, cfg.continuity_delta_mm)
+    max_dz[alive] = dz
+    _drop(dropped, "continuity", alive, keep_cont)
+    return max_dz
 
 
 def find_candidates(
@@ -57,51 +136,11 @@ def find_candidates(
     n = pts.shape[0]
     dropped = np.full(n, KEPT, dtype=np.int8)
 
-    def drop(stage: str, alive: np.ndarray, keep: np.ndarray) -> None:
-        """Mark the points in ``alive`` that ``keep`` rejects as dropped at ``stage``."""
-        idx = np.flatnonzero(alive)
-        dropped[idx[~keep]] = STAGES.index(stage)
-
     say(f"step 1: normals from {cfg.k_neighbors}-neighbour SVD of {n:,} points")
-    normals = estimate_normals(pts, cfg.k_neighbors, cfg.knn_ties)
-    if cfg.normal_neighbors == "visible":
-        low = sample.hit_order == 0
-        normals[low] = estimate_normals(pts[low], cfg.k_neighbors, cfg.knn_ties)
-    keep_incl, angle = filter_inclination(normals, cfg.theta_deg)
-    drop("inclination", np.ones(n, bool), keep_incl)
-
-    alive = dropped == KEPT
-    drop("visibility", alive, filter_visibility(sample.hit_order[alive]))
-    alive = dropped == KEPT
-    drop("below_com", alive, filter_below_com(pts[alive], float(part.com[2])))
-
-    alive = dropped == KEPT
-    say(f"step 2: seal ring on {int(alive.sum()):,} points")
-    seal_ratio = np.full(n, np.nan)
-    disk_ok = np.ones(n, dtype=bool)
-    keep_seal, ratio, ok = filter_seal(
-        caster,
-        pts[alive],
-        cup.radius_mm,
-        cfg.seal_rays,
-        cfg.seal_height_mm,
-        cfg.seal_ratio,
-        cfg.seal_disk_rays if cfg.seal_disk else 0,
-    )
-    seal_ratio[alive] = ratio
-    disk_ok[alive] = ok
-    drop("seal", alive, keep_seal)
-
-    alive = dropped == KEPT
-    say(f"step 3: continuity on {int(alive.sum()):,} points")
-    if cfg.continuity_neighbors == "p3":
-        neighbours = pts[alive]
-    else:
-        neighbours = pts[sample.hit_order == 0]
-    max_dz = np.full(n, np.nan)
-    keep_cont, dz = filter_continuity(pts[alive], neighbours, cup.radius_mm, cfg.continuity_delta_mm)
-    max_dz[alive] = dz
-    drop("continuity", alive, keep_cont)
+    normals = _grid_normals(sample, cfg)
+    angle = _step1_filters(sample, normals, float(part.com[2]), cfg, dropped)
+    seal_ratio, disk_ok = _seal_stage(caster, pts, cup, cfg, dropped, say)
+    max_dz = _continuity_stage(sample, cup, cfg, dropped, say)
 
     return StageRecord(
         grid=sample.grid,

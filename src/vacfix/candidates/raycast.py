@@ -41,30 +41,33 @@ edge-function test. So the hits are those an exhaustive test of every
 (triangle, ray) pair gives, bit for bit. Needle triangles (an XY angle below
 ``_NEEDLE_SIN``), near which rounding reaches farther, fall back to their
 bounding box.
+
+The grid, the hits and their merge live in :mod:`vacfix.candidates.rayhits`
+(``GridSpec``, ``Hits`` and ``MERGE_TOL`` are importable from here too), the
+chunking and the strip table of rays in :mod:`vacfix.candidates.raybatch`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-MERGE_TOL = 1e-7
-"""Hits of one ray closer than this in z (mm) are one hit (a shared edge or vertex)."""
+from vacfix.candidates.raybatch import (
+    PAIR_CHUNK,
+    SLICE_CHUNK,
+    blocks,
+    chunks_by_count,
+    expand_runs,
+    finite_rays,
+    grid_coord,
+    strip_table,
+)
+from vacfix.candidates.rayhits import MERGE_TOL, GridSpec, Hits, merge_hits
 
-_PAIR_CHUNK = 1 << 16
-"""Point-triangle pairs tested per batch: temporaries that stay in cache and that
-the allocator reuses, and batches small enough for ``first_hit_z`` to skip the
-faces above each ray's lowest hit found so far."""
+__all__ = ["MERGE_TOL", "GridSpec", "Hits", "VerticalRayCaster"]
 
-_SLICE_CHUNK = 1 << 16
-"""Triangle rows (or strips) sliced per batch."""
-
-_BINS_PER_STRIP = 4
-"""Bins along x per strip height in the table of rays (``cast_points``): finer bins
-cost table entries, coarser ones extra pairs at the ends of each slice."""
 
 _MARGIN_REL = 1e-9
 """Widening of each slice, relative to the largest |coordinate| (+1 mm). The
@@ -73,66 +76,6 @@ edge functions round at ~1e-15 of it, so no hit can fall outside."""
 _NEEDLE_SIN = 1e-4
 """Triangles whose smallest XY angle has a smaller sine use their bounding box:
 near such a tip rounding reaches ~1/sin times farther than elsewhere."""
-
-
-@dataclass(frozen=True)
-class GridSpec:
-    """A regular XY grid of ray origins anchored at (x0, y0)."""
-
-    x0: float
-    """x of column i = 0 (mm)."""
-    y0: float
-    """y of row j = 0 (mm)."""
-    step: float
-    """Grid spacing g (mm)."""
-    nx: int
-    """Number of columns (i = 0 .. nx-1)."""
-    ny: int
-    """Number of rows (j = 0 .. ny-1)."""
-
-    @property
-    def n_rays(self) -> int:
-        """Number of grid rays, nx * ny."""
-        return self.nx * self.ny
-
-    def ray_xy(self, ray_index: NDArray[np.int64]) -> NDArray[np.float64]:
-        """(M, 2) XY of rays given their flat index i * ny + j."""
-        i, j = np.divmod(ray_index, self.ny)
-        return np.column_stack([self.x0 + i * self.step, self.y0 + j * self.step])
-
-    @staticmethod
-    def over_bounds(lo: NDArray[np.float64], hi: NDArray[np.float64], step: float) -> GridSpec:
-        """The grid (x_min + i·g, y_min + j·g) covering the XY box [lo, hi]."""
-        eps = 1e-9
-        nx = int(np.floor((hi[0] - lo[0]) / step + eps)) + 1
-        ny = int(np.floor((hi[1] - lo[1]) / step + eps)) + 1
-        return GridSpec(float(lo[0]), float(lo[1]), float(step), nx, ny)
-
-
-@dataclass(frozen=True)
-class Hits:
-    """All intersections of a batch of vertical rays, sorted by ray then z."""
-
-    ray: NDArray[np.int64]
-    """(H,) index of the ray (query point or flat grid index) of each hit."""
-    z: NDArray[np.float64]
-    """(H,) height of the hit (mm, mesh frame)."""
-    face: NDArray[np.int64]
-    """(H,) index of the mesh face that was hit."""
-    facing_down: NDArray[np.bool_]
-    """(H,) True where the face's outward normal points down (the ray enters)."""
-
-    def __len__(self) -> int:
-        return int(self.ray.shape[0])
-
-    def hit_order(self) -> NDArray[np.int64]:
-        """(H,) rank of each hit within its ray, 0 = lowest."""
-        n = len(self)
-        if n == 0:
-            return np.zeros(0, dtype=np.int64)
-        start = np.r_[True, self.ray[1:] != self.ray[:-1]]
-        first = np.maximum.accumulate(np.where(start, np.arange(n), 0))
-        return np.arange(n) - first
 
 
 class VerticalRayCaster:
@@ -148,7 +91,7 @@ class VerticalRayCaster:
         faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
         col = [np.ascontiguousarray(vertices[:, d]) for d in range(3)]
         area2 = np.empty(faces.shape[0])
-        for block in _blocks(faces.shape[0]):
+        for block in blocks(faces.shape[0]):
             x, y = (c[faces[block].T] for c in col[:2])  # (3, B) per corner a, b, c
             area2[block] = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0])
         keep = area2 != 0.0
@@ -166,7 +109,7 @@ class VerticalRayCaster:
         self._zmin, self._xlo, self._xhi, self._ylo, self._yhi = (np.empty(n) for _ in range(5))
         self._needle: NDArray[np.bool_] = np.empty(n, dtype=bool)
         """(F',) triangles scanned by their bounding box instead of their slices."""
-        for block in _blocks(n):
+        for block in blocks(n):
             x, y, z = (c[faces[self.face_index[block]].T] for c in col)  # (3, B)
             down = self.facing_down[block]
             for w in (x, y, z):
@@ -282,20 +225,7 @@ class VerticalRayCaster:
             f = np.concatenate([x[2] for x in parts])
         else:
             ray, z, f = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-        face = self.face_index[f]
-        down = self.facing_down[f]
-        order = np.lexsort((face, z, ray))
-        ray, z, face, down = ray[order], z[order], face[order], down[order]
-        if ray.size:
-            new_group = np.r_[True, (ray[1:] != ray[:-1]) | (np.diff(z) > MERGE_TOL)]
-            group = np.cumsum(new_group) - 1
-            first = np.flatnonzero(new_group)
-            # A merged hit faces down if any of its faces does, so the flag
-            # does not depend on the order of the mesh's faces.
-            down_any = np.zeros(first.size, dtype=bool)
-            np.logical_or.at(down_any, group, down)
-            ray, z, face, down = ray[first], z[first], face[first], down_any
-        return Hits(ray=ray, z=z, face=face, facing_down=down)
+        return merge_hits(ray, z, self.face_index[f], self.facing_down[f])
 
     def cast_grid(self, grid: GridSpec) -> Hits:
         """Every hit of every grid ray; ``Hits.ray`` is the flat index i * ny + j.
@@ -314,11 +244,11 @@ class VerticalRayCaster:
         reach = max(abs(grid.x0), abs(grid.y0), abs(grid.x0 + grid.nx * grid.step), abs(grid.y0 + grid.ny * grid.step))
         m = self._margin(reach)
         parts = []
-        for faces in _chunks_by_count(n_rows, _SLICE_CHUNK):
-            owner, local = _expand(n_rows[faces])
+        for faces in chunks_by_count(n_rows, SLICE_CHUNK):
+            owner, local = expand_runs(n_rows[faces])
             f = faces[owner]  # (R,) face of each face-row
             gj = j0[f] + local
-            y = _coord(grid.y0, gj, grid.step)
+            y = grid_coord(grid.y0, gj, grid.step)
             xl, xr = self._slice_x(f, y - m, y + m)
             c0 = np.ceil(np.clip((xl - m - grid.x0) / grid.step, -1.0, grid.nx)).astype(np.int64)
             c1 = np.floor(np.clip((xr + m - grid.x0) / grid.step, -1.0, grid.nx)).astype(np.int64)
@@ -326,12 +256,12 @@ class VerticalRayCaster:
             c0 = np.where(needle, i0[f], np.maximum(c0, i0[f]))
             c1 = np.where(needle, i1[f], np.minimum(c1, i1[f]))
             count = np.maximum(c1 - c0 + 1, 0)
-            for rows in _chunks_by_count(count, _PAIR_CHUNK):
-                k, di = _expand(count[rows])
+            for rows in chunks_by_count(count, PAIR_CHUNK):
+                k, di = expand_runs(count[rows])
                 row = rows[k]
                 gi = c0[row] + di
                 pj = gj[row]
-                px, py = _coord(grid.x0, gi, grid.step), _coord(grid.y0, pj, grid.step)
+                px, py = grid_coord(grid.x0, gi, grid.step), grid_coord(grid.y0, pj, grid.step)
                 parts.append(self._collect(f[row], gi * grid.ny + pj, px, py))
         return self._finish(parts)
 
@@ -346,7 +276,6 @@ class VerticalRayCaster:
         rays of the bins its slice's x-range covers: one contiguous run. With ``lowest_first`` the faces come in order of their
         lowest corner, so a caller after the first hit can skip the rest.
         """
-        n = xy.shape[0]
         q_lo, q_hi = xy.min(axis=0), xy.max(axis=0)
         m = self._margin(float(np.abs(xy).max()))
         near = (self._xhi >= q_lo[0] - m) & (self._xlo <= q_hi[0] + m) & (self._yhi >= q_lo[1] - m) & (self._ylo <= q_hi[1] + m)
@@ -358,22 +287,12 @@ class VerticalRayCaster:
             return
         if lowest_first:
             faces = faces[np.argsort(self._zmin[faces], kind="stable")]
-        width, height = float(q_hi[0] - q_lo[0]), float(q_hi[1] - q_lo[1])
-        # Strip height ~ the ray spacing; each strip cut into _BINS_PER_STRIP bins per
-        # strip height along x, so the table of bins has O(rays) entries.
-        c = max(float(np.sqrt(width * height / n)), max(width, height) / n, 1e-6 * self._scale)
-        w = c / _BINS_PER_STRIP
-        n_strips, n_bins = int(height // c) + 1, int(width // w) + 1
-        strip = np.minimum(np.floor((xy[:, 1] - q_lo[1]) / c).astype(np.int64), n_strips - 1)
-        cell = strip * n_bins + np.minimum(np.floor((xy[:, 0] - q_lo[0]) / w).astype(np.int64), n_bins - 1)
-        order = np.argsort(cell, kind="stable")  # rays by strip, then by bin
-        start = np.zeros(n_strips * n_bins + 1, dtype=np.int64)
-        np.cumsum(np.bincount(cell, minlength=n_strips * n_bins), out=start[1:])
+        c, w, n_strips, n_bins, order, start = strip_table(xy, q_lo, q_hi, 1e-6 * self._scale)
         r0 = np.floor(np.clip((self._ylo[faces] - m - q_lo[1]) / c, 0.0, n_strips - 1)).astype(np.int64)
         r1 = np.floor(np.clip((self._yhi[faces] + m - q_lo[1]) / c, 0.0, n_strips - 1)).astype(np.int64)
         spans = r1 - r0 + 1
-        for chunk in _chunks_by_count(spans, _SLICE_CHUNK):
-            owner, local = _expand(spans[chunk])
+        for chunk in chunks_by_count(spans, SLICE_CHUNK):
+            owner, local = expand_runs(spans[chunk])
             f = faces[chunk[owner]]  # (S,) face of each face-strip
             s = r0[chunk[owner]] + local
             xl, xr = self._slice_x(f, q_lo[1] + s * c - m, q_lo[1] + (s + 1) * c + m)
@@ -384,8 +303,8 @@ class VerticalRayCaster:
             b1 = np.floor(np.clip((xr + m - q_lo[0]) / w, -1.0, n_bins - 1)).astype(np.int64)
             begin = start[s * n_bins + b0]
             count = np.maximum(start[s * n_bins + b1 + 1] - begin, 0)
-            for rows in _chunks_by_count(count, _PAIR_CHUNK):
-                k, offset = _expand(count[rows])
+            for rows in chunks_by_count(count, PAIR_CHUNK):
+                k, offset = expand_runs(count[rows])
                 pair_face = f[rows[k]]
                 pair_ray = order[begin[rows[k]] + offset]
                 if z_max is not None:
@@ -400,7 +319,7 @@ class VerticalRayCaster:
         every hit at or below z_max is still found. Rays at non-finite (x, y)
         miss.
         """
-        xy, z_max, index = self._finite_rays(xy, z_max)
+        xy, z_max, index = finite_rays(xy, z_max)
         if self.n_faces == 0 or xy.shape[0] == 0:
             return self._finish([])
         parts = [
@@ -418,7 +337,7 @@ class VerticalRayCaster:
         """
         n_all = np.asarray(xy).reshape(-1, 2).shape[0]
         out = np.full(n_all, np.inf)
-        xy, z_max, index = self._finite_rays(xy, z_max)
+        xy, z_max, index = finite_rays(xy, z_max)
         if self.n_faces == 0 or xy.shape[0] == 0:
             return out
         lowest = np.full(xy.shape[0], np.inf)
@@ -433,54 +352,3 @@ class VerticalRayCaster:
             np.minimum.at(lowest, pair_ray[k], z)
         out[index] = lowest
         return out
-
-    @staticmethod
-    def _finite_rays(
-        xy: NDArray[np.float64], z_max: NDArray[np.float64] | None
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.int64]]:
-        """The rays at finite (x, y), their z_max, and their index among all rays."""
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        zm = None if z_max is None else np.broadcast_to(np.asarray(z_max, dtype=np.float64), (xy.shape[0],))
-        ok = np.all(np.isfinite(xy), axis=1)
-        if ok.all():
-            return xy, zm, np.arange(xy.shape[0])
-        index = np.flatnonzero(ok)
-        return xy[index], None if zm is None else zm[index], index
-
-
-def _coord(origin: float, index: NDArray[np.int64], step: float) -> NDArray[np.float64]:
-    """Grid coordinates origin + index * step, computed as :meth:`GridSpec.ray_xy` does."""
-    return np.asarray(origin + index * step, dtype=np.float64)
-
-
-def _blocks(n: int, size: int = 1 << 16) -> list[slice]:
-    """Consecutive slices of at most ``size`` covering 0..n-1 (cache-sized set-up work)."""
-    return [slice(start, min(n, start + size)) for start in range(0, n, size)]
-
-
-def _expand(count: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Runs of the given lengths: the run of each element and its place in the run.
-
-    Returns:
-        owner: (sum(count),) k repeated count[k] times; local: (sum(count),) 0..count[k]-1.
-    """
-    owner = np.repeat(np.arange(count.shape[0]), count)
-    local = np.arange(owner.shape[0]) - np.repeat(np.cumsum(count) - count, count)
-    return owner, local
-
-
-def _chunks_by_count(count: NDArray[np.int64], budget: int) -> list[NDArray[np.int64]]:
-    """Split indices 0..len(count)-1 into consecutive runs whose counts sum to about budget."""
-    n = count.shape[0]
-    if n == 0:
-        return []
-    total = np.cumsum(count)
-    out = []
-    begin = 0
-    while begin < n:
-        base = total[begin - 1] if begin else 0
-        end = int(np.searchsorted(total, base + budget, side="right"))
-        end = max(end, begin + 1)
-        out.append(np.arange(begin, min(end, n)))
-        begin = end
-    return out
