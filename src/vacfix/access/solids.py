@@ -77,8 +77,8 @@ class TriangleSoup:
             return np.zeros(0)
         grid, start, items = self._grid()
         kind = k.DISK if shape == "disk" else k.RECT
-        return k.footprint_lowest(self.tris, grid, start, items, np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1]),
-                                  kind, float(a), float(b))
+        return k.footprint_lowest(self.tris, grid, start, items, cx=np.ascontiguousarray(c[:, 0]), cy=np.ascontiguousarray(c[:, 1]),
+                                  kind=kind, a=float(a), b=float(b))
 
     def lowest_over_table(self, table: Table) -> float:
         """Lowest z of the soup over the table's rectangle (+inf if none lies over it)."""

@@ -175,8 +175,11 @@ def part_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, ins
         within = hit.clearance_mm >= 0 and _inside_tool(s, tool, inside)
         ok = hit.clearance_mm >= tool.clearance_mm and not within
         first = hit.first_mm if not ok else math.nan
-        out.append(ToolAccess(s.id, ok, ok, hit.clearance_mm, hit.clearance_mm, hit.max_diameter_mm,
-                              "" if ok else "part", first, (), within, first))
+        out.append(ToolAccess(
+            screw_id=s.id, reachable=ok, clear=ok, clearance_mm=hit.clearance_mm, part_clearance_mm=hit.clearance_mm,
+            max_diameter_mm=hit.max_diameter_mm, first_hit="" if ok else "part", first_hit_mm=first,
+            blocking_modules=(), inside_part=within, part_first_hit_mm=first,
+        ))
     return tuple(out)
 
 
@@ -226,8 +229,11 @@ def tool_access(part: TriangleSoup, screws: Sequence[Screw], tool: ToolSpec, *, 
                 if not math.isfinite(first_t) or hit.first_mm > first_t:
                     first, first_t = name, hit.first_mm
         clear = acc.reachable and not blocking and not on_table
-        out.append(ToolAccess(s.id, acc.reachable, clear, best, acc.part_clearance_mm, acc.max_diameter_mm, first,
-                              first_t, tuple(sorted(blocking)), acc.inside_part, acc.part_first_hit_mm))
+        out.append(ToolAccess(
+            screw_id=s.id, reachable=acc.reachable, clear=clear, clearance_mm=best, part_clearance_mm=acc.part_clearance_mm,
+            max_diameter_mm=acc.max_diameter_mm, first_hit=first, first_hit_mm=first_t,
+            blocking_modules=tuple(sorted(blocking)), inside_part=acc.inside_part, part_first_hit_mm=acc.part_first_hit_mm,
+        ))
     return tuple(out)
 
 
