@@ -34,7 +34,8 @@ def simulate_uncertainty(args: argparse.Namespace, pf: Any) -> Any:
     Raises:
         UsageError: a bad file or flag (naming it and the fix), or a set without ``--samples``.
     """
-    from vacfix.cli.parser import UsageError, uncertainty_from_args, uncertainty_given
+    from vacfix.cli.flags import UsageError
+    from vacfix.cli.settings import uncertainty_from_args, uncertainty_given
     from vacfix.robust.plan import check_uncertainty, fit_mu_range
     from vacfix.robust.uncertainty import UncertaintySet
 
@@ -90,7 +91,7 @@ def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, s
                    uset: Any = None) -> str:
     """Simulate (with ``uset``, the Monte-Carlo check of ``--samples`` too), then write sim.json, sim.md (frames,
     report.html) in one commit; return the Markdown."""
-    from vacfix.cli.commands import copy_plan, write_table1
+    from vacfix.cli.plan_files import copy_plan, write_table1
     from vacfix.report.summary import sim_markdown
     from vacfix.sim import experiments, simulate_plan
 
@@ -131,7 +132,7 @@ def run_simulation(args: argparse.Namespace, con: Console, pf: Any, mesh: Any, s
 def _frames(pf: Any, mesh: Any, params: Any, screw: Any, folder: Path, con: Console) -> None:
     import trimesh
 
-    from vacfix.cli.commands import safe_name
+    from vacfix.cli.plan_files import safe_name
     from vacfix.sim import Simulator, render_frames
     from vacfix.sim.scene import scene_from_plan
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from vacfix.cli.console import Console
-from vacfix.cli.parser import UsageError
+from vacfix.cli.flags import UsageError
 from vacfix.inputs.files import size_text
 
 BASE_BYTES = 400 << 20
