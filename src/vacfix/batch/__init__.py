@@ -1,10 +1,12 @@
 """A whole product catalogue: ``vacfix batch`` on Dask distributed, local by default, a cluster when it grows.
 
 * :mod:`vacfix.batch.catalog`: the catalogue (YAML, CSV, or a folder of ``PART.stl`` + ``PART.screws.yaml``).
+* :mod:`vacfix.batch.parts` and :mod:`vacfix.batch.rows`: a catalogue's parts, and one row's checked values.
 * :mod:`vacfix.batch.fingerprint`: a part's inputs hash, recorded in its folder's ``part.json``.
 * :mod:`vacfix.batch.task`: what a worker runs for one part (it reads the mesh; failures are data).
 * :mod:`vacfix.batch.folder`: the batch folder (its own files, part folders, nothing else; atomic writes).
 * :mod:`vacfix.batch.driver`: the Dask driver (:func:`run_batch`), a LocalCluster or a scheduler's address.
+* :mod:`vacfix.batch.outcomes`: the run's bookkeeping: each outcome committed and recorded, the rows at the end.
 * :mod:`vacfix.batch.summary`: ``summary.csv`` and ``index.html``.
 * :mod:`vacfix.batch.progress`: counts, ETA and the progress bar.
 

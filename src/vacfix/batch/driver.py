@@ -10,7 +10,6 @@ skips every part whose folder's inputs hash matches and plans the rest.
 
 from __future__ import annotations
 
-import datetime as _dt
 import logging
 import os
 import re
@@ -23,13 +22,30 @@ from pathlib import Path
 from typing import Any
 
 from vacfix.batch.catalog import Catalog, PartSpec, catalog_of
-from vacfix.batch.fingerprint import part_record
-from vacfix.batch.folder import INDEX, STATE_SCHEMA, STATE_VERSION, SUMMARY, BatchDir
+from vacfix.batch.folder import STATE_SCHEMA, STATE_VERSION, BatchDir
+from vacfix.batch.outcomes import STATE_EVERY_S, Run, catalog_inputs, failed_row, finish, lost, survey, take, utc_now
 from vacfix.batch.progress import BatchProgress
-from vacfix.batch.summary import PartRow, counts, index_html, row_from_folder, summary_csv, try_row_from_folder
+from vacfix.batch.summary import PartRow, counts
 from vacfix.batch.task import PartOutcome, PartTask, ignore_interrupts, run_part, worker_info
 from vacfix.config import Config
-from vacfix.errors import ConfigError, OutputError, VacfixError
+from vacfix.errors import ConfigError
+
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "EXTRA_HINT",
+    "ONE_THREAD",
+    "STATE_EVERY_S",
+    "WORKER_WAIT_S",
+    "BatchError",
+    "BatchResult",
+    "Cluster",
+    "check_address",
+    "check_workers",
+    "connect",
+    "quiet_dask",
+    "require_dask",
+    "run_batch",
+]
 
 ONE_THREAD = {"VACFIX_WORKERS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """A local worker's environment: one thread each for vacfix's k-d queries and BLAS, so N workers use N cores."""
@@ -38,8 +54,6 @@ CONNECT_TIMEOUT_S = 10.0
 """How long a batch tries to reach an existing scheduler."""
 WORKER_WAIT_S = 60.0
 """How long a batch on an existing scheduler waits for its first worker."""
-STATE_EVERY_S = 2.0
-"""batch.json is rewritten at most this often during a run (and at its end)."""
 _ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+]*://)?(?:\[[0-9a-fA-F:.]+\]|[^\s/:\[\]]+)(?::\d{1,5})?/?$")
 
 
@@ -197,161 +211,6 @@ def check_workers(cluster: Cluster) -> list[str]:
 # --- the run ------------------------------------------------------------------------------------
 
 
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-
-
-def _catalog_inputs(cat: Catalog) -> list[str]:
-    files = [cat.source] if os.path.isfile(cat.source) else []
-    for p in cat.parts:
-        files += [f for f in p.inputs if os.path.exists(f)]
-    return files
-
-
-@dataclass
-class _Run:
-    """The bookkeeping of one run (this process only)."""
-
-    bd: BatchDir
-    cat: Catalog
-    rows: dict[str, PartRow] = field(default_factory=dict)
-    cached: dict[str, PartRow] = field(default_factory=dict)
-    previous: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Each part folder's recorded inputs when the run started."""
-    outcomes: list[PartOutcome] = field(default_factory=list)
-    planned: int = 0
-    failed: int = 0
-    skipped: int = 0
-    t0: float = field(default_factory=time.perf_counter)
-    saved: float = 0.0
-
-    def record(self, spec: PartSpec, outcome: PartOutcome, row: PartRow) -> None:
-        self.rows[spec.folder] = row
-        setattr(self, row.status, getattr(self, row.status) + 1)
-        entry: dict[str, Any] = {"name": spec.name, "status": row.status, "exit_code": row.exit_code, "message": row.message,
-                 "inputs_sha256": outcome.fingerprint.sha256 if outcome.fingerprint else None, "time_s": round(outcome.time_s, 3),
-                 "peak_rss_mb": round(outcome.peak_rss_mb, 1), "worker": outcome.worker, "finished_utc": _now()}
-        if outcome.changed:
-            entry["changed"] = list(outcome.changed)
-        if outcome.detail:
-            entry["traceback"] = outcome.detail[-4000:]
-        self.bd.state["parts"][spec.folder] = entry
-        self.outcomes.append(_without_files(outcome))
-        if time.perf_counter() - self.saved > STATE_EVERY_S:
-            self.bd.save_state()
-            self.saved = time.perf_counter()
-
-    def progress(self, workers: int, last: str) -> BatchProgress:
-        return BatchProgress(total=len(self.cat.parts), planned=self.planned, failed=self.failed, skipped=self.skipped,
-                             elapsed_s=time.perf_counter() - self.t0, last=last, workers=workers)
-
-
-def _without_files(o: PartOutcome) -> PartOutcome:
-    import dataclasses
-
-    return dataclasses.replace(o, files=())
-
-
-def _failed_row(spec: PartSpec, code: int, message: str, outcome: PartOutcome | None = None) -> PartRow:
-    return PartRow(part=spec.name, folder=spec.folder, status="failed", exit_code=code, verdict="error", message=message,
-                   time_s=round(outcome.time_s, 3) if outcome else None,
-                   peak_rss_mb=round(outcome.peak_rss_mb, 1) if outcome else None)
-
-
-def _survey(run: _Run) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
-    """Each part folder's recorded inputs (for the skip test) and the parts whose folders cannot be written."""
-    from vacfix.batch.fingerprint import read_part_file
-
-    previous: dict[str, dict[str, Any]] = {}
-    blocked: dict[str, str] = {}
-    for spec in run.cat.parts:
-        where = run.bd.path / spec.folder
-        if not os.path.lexists(where) and not run.bd.has_litter(spec.folder):
-            continue
-        try:
-            run.bd.recover_part(spec.folder, spec.inputs)  # puts back a folder a kill left aside; refuses foreign files
-        except OutputError as exc:
-            blocked[spec.folder] = " ".join(str(exc).split())
-            continue
-        row = try_row_from_folder(run.bd.path, spec.name, spec.folder, "skipped")
-        if row is None:
-            continue  # not a complete batch part (a plain plan folder, or damaged): planned again
-        rec = read_part_file(where)
-        previous[spec.folder] = {"sha256": rec.inputs_sha256, "components": rec.inputs, "exit_code": rec.exit_code}
-        run.cached[spec.folder] = row
-    return previous, blocked
-
-
-def _take(run: _Run, spec: PartSpec, outcome: PartOutcome) -> str:
-    """Commit or record one outcome; returns the progress line's tail."""
-    if outcome.status == "planned":
-        assert outcome.fingerprint is not None
-        record = part_record(spec.name, outcome.fingerprint, exit_code=outcome.exit_code, time_s=outcome.time_s,
-                             peak_rss_mb=outcome.peak_rss_mb, worker=outcome.worker, finished_utc=_now(), timings=outcome.timings,
-                             message=outcome.message)
-        try:
-            run.bd.commit_part(spec.folder, outcome.files, record, spec.inputs)
-            row = row_from_folder(run.bd.path, spec.name, spec.folder, "planned", message=outcome.message)
-        except VacfixError as exc:
-            run.record(spec, outcome, _failed_row(spec, 2, " ".join(str(exc).split()), outcome))
-            return f"{spec.name}: failed (cannot write its folder)"
-        run.record(spec, outcome, row)
-        return f"{spec.name}: {outcome.message} ({outcome.time_s:.1f} s)"
-    if outcome.status == "skipped":
-        row = run.cached.get(spec.folder) or row_from_folder(run.bd.path, spec.name, spec.folder, "skipped")
-        run.record(spec, outcome, row)
-        return f"{spec.name}: unchanged, skipped"
-    run.record(spec, outcome, _failed_row(spec, outcome.exit_code, outcome.message, outcome))
-    return f"{spec.name}: failed (exit {outcome.exit_code})"
-
-
-def _lost(spec: PartSpec, exc: BaseException) -> PartOutcome:
-    """The outcome of a task whose worker died or whose result could not be read."""
-    name = type(exc).__name__
-    if name == "KilledWorker":
-        msg = ("the worker planning it died (out of memory, or a crash) as often as Dask allows: see the worker's log; "
-               "give the workers more memory (dask worker --memory-limit) or fewer threads each")
-    else:
-        msg = f"the task failed on the cluster ({name}: {' '.join(str(exc).split())[:200]})"
-    return PartOutcome(name=spec.name, folder=spec.folder, status="failed", exit_code=3, message=msg)
-
-
-def _committed_unrecorded(run: _Run, spec: PartSpec) -> PartRow | None:
-    """The row of a part whose folder this run committed just before it was stopped (its inputs hash is new)."""
-    from vacfix.batch.fingerprint import read_part_file
-
-    row = try_row_from_folder(run.bd.path, spec.name, spec.folder, "planned")
-    if row is None:
-        return None
-    before = run.previous.get(spec.folder, {}).get("sha256")
-    try:
-        now = read_part_file(run.bd.path / spec.folder).inputs_sha256
-    except VacfixError:
-        return None
-    return row if now != before else None
-
-
-def _finish(run: _Run, interrupted: bool, scheduler: str, n_workers: int) -> list[PartRow]:
-    rows: list[PartRow] = []
-    for spec in run.cat.parts:
-        row = run.rows.get(spec.folder)
-        if row is None:
-            row = _committed_unrecorded(run, spec)
-        if row is None:
-            old = run.cached.get(spec.folder)
-            note = "the batch stopped before this part" + ("; its folder holds an earlier plan" if old else "")
-            row = PartRow(part=spec.name, folder=spec.folder, status="not run", exit_code=None, message=note,
-                          report=old.report if old else "")
-        rows.append(row)
-    c = counts(rows)
-    run.bd.state.update({"finished_utc": _now(), "interrupted": interrupted, "counts": c, "scheduler": scheduler,
-                         "workers": n_workers, "elapsed_s": round(time.perf_counter() - run.t0, 3)})
-    run.bd.write(SUMMARY, summary_csv(rows))
-    run.bd.write(INDEX, index_html(rows, title=f"vacfix batch: {Path(run.cat.source).name}", catalog=run.cat.source))
-    run.bd.save_state()
-    return rows
-
-
 def run_batch(
     catalog: str | Path | Catalog | Iterable[PartSpec],
     out: str | Path,
@@ -398,40 +257,52 @@ def run_batch(
     if isinstance(scheduler, str):
         check_address(scheduler)
     say = progress or (lambda _p: None)
-    bd = BatchDir(out, [p.folder for p in cat.parts], inputs=_catalog_inputs(cat), force=force)  # refuses before any work
+    bd = BatchDir(out, [p.folder for p in cat.parts], inputs=catalog_inputs(cat), force=force)  # refuses before any work
     # The cluster first: a batch that cannot start (no scheduler, no worker, workers without vacfix) writes nothing.
     with quiet_dask(), connect(scheduler, workers, len(cat.parts)) as cluster:
         address, n_workers = cluster.address, cluster.n_workers
         warnings = check_workers(cluster)
         with bd:
-            from vacfix import __version__
-
-            bd.state.update({"schema": STATE_SCHEMA, "schema_version": STATE_VERSION, "vacfix": __version__,
-                             "catalog": cat.source, "started_utc": _now()})
-            bd.save_state()
-            run = _Run(bd, cat)
+            run = _start(bd, cat)
             interrupted = True
             try:
-                previous, blocked = _survey(run)
-                run.previous = previous
-                for spec in cat.parts:
-                    if spec.folder in blocked:
-                        run.record(spec, PartOutcome(spec.name, spec.folder, "failed", 2, blocked[spec.folder]),
-                                   _failed_row(spec, 2, blocked[spec.folder]))
-                todo = [p for p in cat.parts if p.folder not in blocked]
-                run.t0 = time.perf_counter()
-                say(run.progress(n_workers, ""))
-                _submit_and_collect(run, cluster, todo, configs, previous, cup, report, say)
+                _run_parts(run, cluster, configs, cup, report, say)
                 interrupted = False
             finally:
-                rows = _finish(run, interrupted, address, n_workers)
+                rows = finish(run, interrupted, address, n_workers)
     return BatchResult(out=bd.path, rows=tuple(rows), outcomes=tuple(run.outcomes), elapsed_s=time.perf_counter() - run.t0,
                        workers=n_workers, scheduler=address, warnings=tuple(cat.warnings) + tuple(warnings))
 
 
-def _submit_and_collect(run: _Run, cluster: Cluster, todo: list[PartSpec], configs: dict[str, Config],
+def _start(bd: BatchDir, cat: Catalog) -> Run:
+    """The run's bookkeeping, after batch.json records who started it on which catalogue."""
+    from vacfix import __version__
+
+    bd.state.update({"schema": STATE_SCHEMA, "schema_version": STATE_VERSION, "vacfix": __version__,
+                     "catalog": cat.source, "started_utc": utc_now()})
+    bd.save_state()
+    return Run(bd, cat)
+
+
+def _run_parts(run: Run, cluster: Cluster, configs: dict[str, Config], cup: str, report: bool,
+               say: Callable[[BatchProgress], None]) -> None:
+    """The parts whose folders cannot be written recorded as failed, every other part planned on the cluster."""
+    previous, blocked = survey(run)
+    run.previous = previous
+    for spec in run.cat.parts:
+        if spec.folder in blocked:
+            run.record(spec, PartOutcome(spec.name, spec.folder, "failed", 2, blocked[spec.folder]),
+                       failed_row(spec, 2, blocked[spec.folder]))
+    todo = [p for p in run.cat.parts if p.folder not in blocked]
+    run.t0 = time.perf_counter()
+    say(run.progress(cluster.n_workers, ""))
+    _submit_and_collect(run, cluster, todo, configs, previous, cup, report, say)
+
+
+def _submit_and_collect(run: Run, cluster: Cluster, todo: list[PartSpec], configs: dict[str, Config],
                         previous: dict[str, dict[str, Any]], cup: str, report: bool,
                         say: Callable[[BatchProgress], None]) -> None:
+    """One task per part; each outcome taken as it completes (queued tasks cancelled when stopped)."""
     from distributed import as_completed
 
     from vacfix.io.outdir import check_interrupted
@@ -450,9 +321,9 @@ def _submit_and_collect(run: _Run, cluster: Cluster, todo: list[PartSpec], confi
             try:
                 outcome = fut.result()
             except Exception as exc:  # the worker died, or the task never ran
-                outcome = _lost(spec, exc)
+                outcome = lost(spec, exc)
             fut.release()
-            last = _take(run, spec, outcome)
+            last = take(run, spec, outcome)
             check_interrupted()
             say(run.progress(cluster.n_workers, last))
     finally:
