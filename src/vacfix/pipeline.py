@@ -5,11 +5,14 @@ cup seats -> admissible configurations (spacing, COM in the support region,
 reach) -> the exact search per number of modules, by the profile's judge
 -> all three models on each best configuration -> the fewest modules that
 hold -> placement.
+
+The steps from the final candidates on (the search space, the time share of
+each n, verdicts and access checks) are :mod:`vacfix.selection`'s, which
+``--robust`` (:mod:`vacfix.robust.plan`) uses as well.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -19,31 +22,30 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from vacfix.access import (
-    AccessSettings,
-    CandidateAccess,
-    FixtureCheck,
-    TriangleSoup,
-    candidate_filters,
-    centred_table_z,
-    check_configuration,
-    inside_by_parity,
-    module_for_cup,
-)
-from vacfix.assess import assess, compliance_params
+from vacfix.access import AccessSettings, candidate_filters, module_for_cup
+from vacfix.assess import compliance_params
 from vacfix.candidates import find_candidates
 from vacfix.candidates.raycast import VerticalRayCaster
-from vacfix.candidates.seat import Seats, fit_seats
+from vacfix.candidates.record import StageRecord
+from vacfix.candidates.seat import fit_seats
 from vacfix.config import Config
 from vacfix.errors import ConfigError, NoCandidates
 from vacfix.inputs.cups import CupModel, load_cup
 from vacfix.inputs.mesh import PosedMesh, load_mesh
 from vacfix.inputs.screws import Screw, load_screws
-from vacfix.models.loads import LoadCases, screw_loads
-from vacfix.results import Configuration, Module, Plan, fmt_press
-from vacfix.search.constraints import cell_of
+from vacfix.results import Configuration, Plan, fmt_press
 from vacfix.search.exact import Judge, SearchOutcome, SearchSpace, search
 from vacfix.search.key import holds
+from vacfix.selection import (
+    Selection,
+    Solids,
+    map_outcome,
+    screw_warnings,
+    search_each_n,
+    search_space,
+    verdicts,
+    with_access,
+)
 
 Progress = Callable[[str], None]
 
@@ -76,40 +78,6 @@ def _inputs(mesh: str | Path | trimesh.Trimesh | PosedMesh, screws: str | Path |
                      mass_kg=mass_kg, com=None if com is None else np.asarray(com, dtype=np.float64),  # type: ignore[arg-type]
                      density_g_cm3=float(pose["density_g_cm3"]))  # type: ignore[arg-type]
     return part, screw_list, cup_model
-
-
-def _screw_warnings(part: PosedMesh, screws: Sequence[Screw]) -> list[str]:
-    lo, hi = part.bounds
-    span = np.maximum(hi - lo, 1e-9)
-    return [
-        f"screw {s.id!r} at {np.round(s.position, 1).tolist()} is far outside the part's bounding box: "
-        "check that screw positions are in the posed frame (after --units/--up)"
-        for s in screws
-        if np.any(s.position < lo - 0.25 * span) or np.any(s.position > hi + 0.25 * span)
-    ]
-
-
-def _table_z(points: NDArray[np.float64], cup: CupModel, fixed: float | None) -> float:
-    """The table height: given, or centred so every extension has the most room within [0, stroke]."""
-    if fixed is not None:
-        return float(fixed)
-    z = points[:, 2]
-    return float(0.5 * (z.max() + z.min()) - cup.base_height_mm - 0.5 * cup.stroke_mm)
-
-
-def _modules(points: NDArray[np.float64], normals: NDArray[np.float64], record_index: NDArray[np.int64], flatness: NDArray[np.float64],
-             cup: CupModel, table_z: float) -> tuple[Module, ...]:
-    return tuple(
-        Module(
-            id=k + 1, x=float(points[k, 0]), y=float(points[k, 1]), contact_z=float(points[k, 2]),
-            normal=(float(normals[k, 0]), float(normals[k, 1]), float(normals[k, 2])),
-            tilt_deg=float(np.degrees(np.arccos(np.clip(normals[k, 2], -1.0, 1.0)))),
-            seat_flatness_mm=float(flatness[k]),
-            extension_mm=float(points[k, 2] - table_z - cup.base_height_mm),
-            candidate=int(record_index[k]),
-        )
-        for k in range(points.shape[0])
-    )
 
 
 class _Stage:
@@ -167,11 +135,27 @@ def plan(
     stage = _Stage(progress or (lambda _m: None))
     part, screw_list, cup_model = _inputs(mesh, screws, cup, {"units": units, "up": up, "transform": transform, "mass_kg": mass_kg,
                                                               "com": com, "density_g_cm3": density_g_cm3}, stage.say)
-    warnings = list(part.warnings) + _screw_warnings(part, screw_list)
+    warnings = list(part.warnings) + screw_warnings(part, screw_list)
+    record, sel, solids = _candidates(part, screw_list, cup_model, cfg, access, stage)
+    space, sub = search_space(sel)
+    judge = Judge("point" if cfg.profile == "paper" else "compliance", sel.loads, compliance_params(cup_model, cfg), cup_model.f_max_n)
+    searches = _searches(space, sub, judge, cfg, stage)
+    by_n = _configurations(sel, searches, solids, warnings, stage)
+    stage.stop()
+    chosen_n = _choose(by_n)
+    warnings += _search_warnings(searches, by_n, chosen_n, cfg, cup_model, space, judge)
+    warnings += _chosen_warnings(by_n.get(chosen_n) if chosen_n is not None else None, cfg, sel.constrained)
+    return Plan(part=part, screws=screw_list, cup=cup_model, config=cfg, record=record, seats=sel.seats, by_n=by_n, searches=searches,
+                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=sel.access, access_settings=sel.settings,
+                searched=int(sub.size))
 
+
+def _candidates(part: PosedMesh, screws: tuple[Screw, ...], cup: CupModel, cfg: Config, access: AccessSettings | None,
+                stage: _Stage) -> tuple[StageRecord, Selection, Solids]:
+    """Steps 1-3, the cup seats of the final candidates and their access checks."""
     stage.start("candidates", "steps 1-3: candidates")
     caster = VerticalRayCaster(part.mesh.vertices, part.mesh.faces)
-    record = find_candidates(part, cfg, cup_model, caster=caster, progress=stage.say)
+    record = find_candidates(part, cfg, cup, caster=caster, progress=stage.say)
     idx = record.candidate_index
     if idx.size == 0:
         raise NoCandidates(
@@ -180,121 +164,49 @@ def plan(
         )
     stage.start("seats", f"cup seats of {idx.size:,} candidates")
     visible = record.points[record.hit_order == 0]
-    seats = fit_seats(record.points[idx], visible, cup_model.radius_mm, cfg.continuity_delta_mm, record.normals[idx])
-    judge_normals = record.normals[idx] if cfg.profile == "paper" else seats.normals
-
-    pts = record.points[idx]
-    settings = access or AccessSettings(module=module_for_cup(cup_model, cup_model.module, f"cup {cup_model.name!r}, module"))
-    constrained = cfg.profile != "paper" and settings.constrain
+    seats = fit_seats(record.points[idx], visible, cup.radius_mm, cfg.continuity_delta_mm, record.normals[idx])
+    settings = access or AccessSettings(module=module_for_cup(cup, cup.module, f"cup {cup.name!r}, module"))
     stage.start("access", "access: columns, bases, table and tool paths per candidate")
-    soup = TriangleSoup.of(part)
-    inside = inside_by_parity(caster) if part.watertight else None
-    acc = candidate_filters(pts, soup, screw_list, settings.module, settings.table, settings.tool, inside=inside)
-    usable = acc.keep.copy() if constrained else np.ones(idx.size, dtype=bool)
-    if constrained and not usable.any():
-        raise NoCandidates(f"{part.source}: no candidate is left where a module fits ({', '.join(f'{k} {v:,}' for k, v in acc.counts().items())}): "
-                           "check --table and the module geometry in the cup file")
-    stroke = cup_model.stroke_mm
-    if cfg.table_z_mm is not None:
-        ext = pts[:, 2] - cfg.table_z_mm - cup_model.base_height_mm
-        usable &= (ext >= -1e-9) & (ext <= cup_model.stroke_mm + 1e-9)
-        if constrained:
-            usable &= (acc.table_lo <= cfg.table_z_mm + 1e-9) & (cfg.table_z_mm <= acc.table_hi + 1e-9)
-        stroke = math.inf
-        if not usable.any():
-            raise NoCandidates(
-                f"with the table at z = {cfg.table_z_mm:g} mm no candidate is within the actuators' reach "
-                f"(extension 0-{cup_model.stroke_mm:g} mm above a {cup_model.base_height_mm:g} mm base): "
-                "drop --table-z to let vacfix place the table, or give another height"
-            )
-    sub = np.flatnonzero(usable)
-    lo = part.bounds[0]
-    cells_xy = cell_of(pts[sub, :2], lo[:2], cfg.cell_side_mm)
-    cells = cells_xy[:, 0] * (int(cells_xy[:, 1].max()) + 1) + cells_xy[:, 1]
-    footprint = cfg.footprint_mm or cup_model.footprint_mm
-    # Square bases are kept apart by the kernel; a rectangular one by its longer pitch (conservative).
-    base_side = float(max(settings.module.base_pitch)) if constrained else 0.0
-    space = SearchSpace(points=pts[sub], normals=judge_normals[sub], cells=cells.astype(np.int64), com=np.asarray(part.com, dtype=np.float64),
-                        radius=cup_model.radius_mm, hull_rule=cfg.hull, spacing=cfg.spacing, footprint=footprint, stroke=stroke,
-                        base_side=base_side)
-    loads = screw_loads(part.mass_kg, part.com, screw_list)
-    judge = Judge("point" if cfg.profile == "paper" else "compliance", loads, compliance_params(cup_model, cfg), cup_model.f_max_n)
+    solids = Solids.of(part, caster)
+    acc = candidate_filters(record.points[idx], solids.soup, screws, settings.module, settings.table, settings.tool, inside=solids.inside)
+    return record, Selection.of(part, screws, cup, cfg, record, seats, acc, settings), solids
 
-    searches: dict[int, SearchOutcome] = {}
-    ns = list(range(cfg.n_min, cfg.n_max + 1))
-    start = time.perf_counter()
-    weights = {1: 0.5, 2: 1.0, 3: 2.5, 4: 2.5}  # more modules, more configurations: a larger share of the time limit
-    for k, n in enumerate(ns):
-        if n == 4 and any(holds(s.worst, cfg.press_n) for s in searches.values()):
-            continue  # four modules only where fewer cannot hold
-        left = cfg.time_limit_s - (time.perf_counter() - start) if cfg.time_limit_s > 0 else 0.0
-        share = 0.0 if cfg.time_limit_s <= 0 else max(0.2, left * weights[n] / sum(weights[m] for m in ns[k:]))
+
+def _searches(space: SearchSpace, sub: NDArray[np.int64], judge: Judge, cfg: Config, stage: _Stage) -> dict[int, SearchOutcome]:
+    """The exact search of each n, its configuration as indices into all final candidates."""
+
+    def one(n: int, share: float, decided: float | None) -> SearchOutcome:
         stage.start(f"search_{n}", f"{n}-module search over {sub.size:,} candidates ({judge.kind} judge)")
-        # Under a time limit, an n that cannot hold is decided once its bound is below the press;
-        # its time goes to the larger n. To proof (time limit 0) every n runs to the end.
-        decided = cfg.press_n if cfg.time_limit_s > 0 and n < ns[-1] else None
         res = search(space, judge, n, share, progress=stage.say, max_expansions=cfg.search_budget, decided_below=decided)
-        searches[n] = _map_outcome(res, sub)
+        return map_outcome(res, sub)
+
+    return search_each_n(cfg, one, lambda s: s.worst)
+
+
+def _configurations(sel: Selection, searches: dict[int, SearchOutcome], solids: Solids, warnings: list[str],
+                    stage: _Stage) -> dict[int, Configuration | None]:
+    """Each search's configuration with all three models' verdicts, then its fixture and tool checks."""
     stage.start("verdicts", "all three models on the best configurations")
     by_n: dict[int, Configuration | None] = {}
     for n, res in searches.items():
-        by_n[n] = None if res.config is None else _configuration(res, idx, pts, judge_normals, seats, part, screw_list, loads, cup_model, cfg)
+        by_n[n] = None if res.config is None else verdicts(sel, res)
     stage.start("access_checks", "access: the best configurations' modules and the tool paths")
     for n, conf in by_n.items():
         if conf is not None:
-            by_n[n] = _with_access(conf, acc, seats, cup_model, cfg, soup, screw_list, settings, inside, constrained, warnings)
-    stage.stop()
-    chosen_n = _choose(by_n)
-    warnings += _search_warnings(searches, by_n, chosen_n, cfg, cup_model, space, judge)
-    chosen = by_n.get(chosen_n) if chosen_n is not None else None
-    if chosen is not None and chosen.access is not None:
-        warnings += [t.message for t in chosen.access.tools if not t.clear]
-        if not constrained and chosen.access.collides:
-            who = "the paper profile plans" if cfg.profile == "paper" else "--no-access planned"
-            fix = "the default profile avoids that" if cfg.profile == "paper" else "drop --no-access to avoid it"
-            warnings.append(f"{who} collision-blind, and the plan collides (see the access section): {fix}")
-    return Plan(part=part, screws=screw_list, cup=cup_model, config=cfg, record=record, seats=seats, by_n=by_n, searches=searches,
-                chosen_n=chosen_n, warnings=tuple(warnings), timings=stage.times, access=acc, access_settings=settings,
-                searched=int(sub.size))
+            by_n[n] = with_access(sel, conf, solids, warnings)
+    return by_n
 
 
-def _with_access(conf: Configuration, acc: CandidateAccess, seats: Seats, cup: CupModel, cfg: Config, soup: TriangleSoup,
-                 screws: tuple[Screw, ...], settings: AccessSettings, inside: object, constrained: bool, warnings: list[str]) -> Configuration:
-    """The configuration at the table height its bases allow, with its fixture and tool checks."""
-    rows = conf.search.config
-    assert rows is not None
-    if constrained and cfg.table_z_mm is None:
-        tz = centred_table_z(acc.table_lo[rows], acc.table_hi[rows])
-        if not math.isfinite(tz):
-            warnings.append(f"the best {conf.n}-module configuration has no table height that clears every base under the part")
-        elif not math.isclose(tz, conf.table_z_mm):
-            conf = dataclasses.replace(conf, table_z_mm=tz, modules=_modules(conf.points, conf.normals, conf.record_index,
-                                                                             seats.flatness_mm[rows], cup, tz))
-    check: FixtureCheck = check_configuration(conf.points, conf.table_z_mm, soup, screws, settings.module, settings.table, settings.tool,
-                                              inside, acc.tools)  # type: ignore[arg-type]
-    return dataclasses.replace(conf, access=check)
-
-
-def _map_outcome(res: SearchOutcome, sub: NDArray[np.int64]) -> SearchOutcome:
-    """The outcome with its configuration as indices into all candidates (not the usable subset)."""
-    if res.config is None:
-        return res
-    return SearchOutcome(res.n, np.sort(sub[res.config]), res.worst, res.margin, res.bound, res.proven, res.time_s, res.counts)
-
-
-def _configuration(res: SearchOutcome, idx: NDArray[np.int64], pts: NDArray[np.float64], normals: NDArray[np.float64], seats: Seats,
-                   part: PosedMesh, screws: tuple[Screw, ...], loads: LoadCases, cup: CupModel, cfg: Config) -> Configuration:
-    assert res.config is not None
-    rows = res.config
-    p, nrm = pts[rows], normals[rows]
-    verdicts, curves = assess(p, nrm, part.com, screws, loads, cup, cfg)
-    table_z = _table_z(p, cup, cfg.table_z_mm)
-    return Configuration(
-        n=res.n, record_index=idx[rows], points=p, normals=nrm, margin=res.margin, table_z_mm=table_z,
-        modules=_modules(p, nrm, idx[rows], seats.flatness_mm[rows], cup, table_z), verdicts=verdicts,
-        point_alpha=curves["point_alpha"], point_beta=curves["point_beta"], cup_alpha=curves["cup_alpha"], cup_beta=curves["cup_beta"],
-        search=res,
-    )
+def _chosen_warnings(chosen: Configuration | None, cfg: Config, constrained: bool) -> list[str]:
+    """The chosen configuration's blocked tool paths, and its collisions when the search did not avoid them."""
+    if chosen is None or chosen.access is None:
+        return []
+    out = [t.message for t in chosen.access.tools if not t.clear]
+    if not constrained and chosen.access.collides:
+        who = "the paper profile plans" if cfg.profile == "paper" else "--no-access planned"
+        fix = "the default profile avoids that" if cfg.profile == "paper" else "drop --no-access to avoid it"
+        out.append(f"{who} collision-blind, and the plan collides (see the access section): {fix}")
+    return out
 
 
 def _choose(by_n: dict[int, Configuration | None]) -> int | None:
@@ -350,8 +262,7 @@ def _reach_note(n: int, cfg: Config, cup: CupModel, space: SearchSpace, judge: J
     """When nothing within the stroke holds: does a configuration beyond it? Say so."""
     if not math.isfinite(space.stroke) or space.points.size == 0 or float(np.ptp(space.points[:, 2])) <= space.stroke:
         return []
-    free = search(SearchSpace(space.points, space.normals, space.cells, space.com, space.radius, space.hull_rule, space.spacing,
-                              space.footprint, math.inf), judge, n, 2.0)
+    free = search(_beyond_reach(space), judge, n, 2.0)
     if free.config is None or not holds(free.worst, cfg.press_n):
         return []
     spread = float(np.ptp(space.points[free.config, 2]))
@@ -369,11 +280,16 @@ def _why_none(n: int, cfg: Config, cup: CupModel, space: SearchSpace, judge: Jud
                     f"(one module per cell), so at most {k} modules fit at this spacing")
     spread = float(np.ptp(space.points[:, 2])) if space.points.size else 0.0
     if math.isfinite(space.stroke) and spread > space.stroke:
-        free = search(SearchSpace(space.points, space.normals, space.cells, space.com, space.radius, space.hull_rule, space.spacing,
-                                  space.footprint, math.inf), judge, n, 2.0)
+        free = search(_beyond_reach(space), judge, n, 2.0)
         if free.config is not None:
             zs = space.points[free.config, 2]
             return (f"no {n}-module configuration is within the actuators' reach: the only ones that put the COM inside their "
                     f"support region span {np.ptp(zs):.1f} mm in height, more than the {cup.stroke_mm:g} mm stroke; "
                     "use longer actuators (a cup file with a larger stroke_mm) or fewer modules")
     return f"no {n}-module configuration puts the COM inside its support region at this spacing"
+
+
+def _beyond_reach(space: SearchSpace) -> SearchSpace:
+    """The space without the actuators' reach (any z-spread; the bases' rule at its default), for the notes on reach."""
+    return SearchSpace(points=space.points, normals=space.normals, cells=space.cells, com=space.com, radius=space.radius,
+                       hull_rule=space.hull_rule, spacing=space.spacing, footprint=space.footprint, stroke=math.inf)

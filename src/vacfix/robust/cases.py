@@ -213,8 +213,8 @@ def vertex_loads(mass_kg: float, com: NDArray[np.float64], screws: Sequence[Scre
     loads = LoadCases(w0=w0[keep], w1=w1[keep], screw=screw_of[keep], n_screws=len(screws), arm=arm[keep])
     dcom = np.zeros((screw_of.size, 3))
     dcom[:, :2] = dxy
-    return VertexLoads(loads, cat["mass"][keep], dcom[keep], cat["dpress"][keep], axes[keep], tilt[keep], cat["tscale"][keep],
-                       nominal[keep], not inscribed)
+    return VertexLoads(loads=loads, mass_kg=cat["mass"][keep], com_shift=dcom[keep], press_shift=cat["dpress"][keep], axis=axes[keep],
+                       tilt_deg=tilt[keep], torque_scale=cat["tscale"][keep], nominal=nominal[keep], sound=not inscribed)
 
 
 def _unique_rows(w0: NDArray[np.float64], w1: NDArray[np.float64], screw: NDArray[np.int64], nominal: NDArray[np.bool_]) -> NDArray[np.int64]:

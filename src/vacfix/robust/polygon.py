@@ -41,6 +41,9 @@ from vacfix.robust.uncertainty import UncertaintySet
 MAX_SHIFT_MM = 1000.0
 """Largest COM shift looked at (mm); a direction that holds that far is reported as unbounded."""
 
+POLYGON_NOTE = "COM polygons: at the plan's placement and the nominal stiffness ratio"
+"""What an assessment's notes say about its COM polygons (:func:`com_polygons`)."""
+
 
 @dataclass(frozen=True)
 class ComPolygon:
@@ -186,7 +189,7 @@ def com_polygon(kind: str, points: NDArray[np.float64], normals: NDArray[np.floa
     tol = (params.move_tol_mm, params.tilt_tol_deg)
     base = vertex_loads(mass_kg, c, screws, rest.only("mass", "press_point", "press_direction"), tol)
     prm = robust_params(params, rest) if kind == "compliance" else params
-    test = _Shifted(kind, pts, nrm, c, base, prm, f_max, press_n, uset.com_mm[2] if others == "worst" else 0.0)
+    test = _Shifted(kind, pts, nrm, c, base, params=prm, f_max=f_max, press=press_n, com_z=uset.com_mm[2] if others == "worst" else 0.0)
     k = uset.polygon_directions
     phi = 2 * np.pi * np.arange(k) / k
     dirs = np.column_stack([np.cos(phi), np.sin(phi)])
@@ -214,3 +217,15 @@ def com_polygon(kind: str, points: NDArray[np.float64], normals: NDArray[np.floa
                 lo, hi = (mid, hi) if grown(mid) else (lo, mid)
             scale = lo
     return ComPolygon(com_xy=c[:2].copy(), directions=dirs, radius_mm=radius, com_scale=scale, others=others, tol_mm=tol_mm)
+
+
+def com_polygons(kind: str, points: NDArray[np.float64], normals: NDArray[np.float64], com: NDArray[np.float64], mass_kg: float,
+                 screws: Sequence[Any], *, params: ComplianceParams, f_max: float, press_n: float,
+                 uset: UncertaintySet) -> tuple[ComPolygon, ComPolygon]:
+    """Both COM robustness polygons of one configuration: the other quantities at their worst, then nominal
+    (:func:`com_polygon`'s arguments; an assessment's notes say :data:`POLYGON_NOTE` of them)."""
+    worst = com_polygon(kind, points, normals, com, mass_kg, screws, params=params, f_max=f_max, press_n=press_n, uset=uset,
+                        others="worst")
+    nominal = com_polygon(kind, points, normals, com, mass_kg, screws, params=params, f_max=f_max, press_n=press_n, uset=uset,
+                          others="nominal")
+    return worst, nominal

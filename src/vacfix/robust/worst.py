@@ -17,13 +17,16 @@ found among actual members of the set (the inscribed polygons, the true
 COM's motion), so the exact worst over the sampled grid lies between the two.
 The *driver* of a screw's worst case is the quantity that, varied alone over
 its range, lowers the screw's first-limit press the most.
+
+The records it gives, :class:`~vacfix.robust.assessment.RobustAssessment` and
+:class:`~vacfix.robust.assessment.RobustScrew`, are :mod:`vacfix.robust.assessment`'s.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from itertools import product
 from typing import Any
 
@@ -31,17 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix.models.compliance import ComplianceParams
+from vacfix.robust.assessment import GROUP_NAMES, RobustAssessment, RobustScrew
 from vacfix.robust.cases import VertexLoads, robust_params, vertex_loads
 from vacfix.robust.judge import case_thresholds, true_com_thresholds
-from vacfix.robust.polygon import ComPolygon, com_polygon
+from vacfix.robust.polygon import POLYGON_NOTE, com_polygons
 from vacfix.robust.uncertainty import GROUPS, UncertaintySet
-from vacfix.search.key import holds
 
-GROUP_NAMES: dict[str, str] = {
-    "mass": "mass", "com": "COM position", "press_point": "press point", "press_direction": "press direction",
-    "mu": "friction", "stiffness": "balloon stiffness", "stiffness_ratio": "stiffness ratio k_t/k_n", "placement": "module placement",
-}
-"""How reports name each uncertainty group."""
+__all__ = ["GROUP_NAMES", "RobustAssessment", "RobustScrew", "assess_robust", "assess_robust_params", "placements", "shift_contacts"]
 
 
 def placements(points: NDArray[np.float64], normals: NDArray[np.float64], uset: UncertaintySet, seed: int = 0
@@ -94,147 +93,19 @@ def _per_screw(values: NDArray[np.float64], screw: NDArray[np.int64], n_screws: 
 
 
 @dataclass(frozen=True)
-class RobustScrew:
-    """One screw: nominal against worst case."""
-
-    id: str
-    """Screw id."""
-    nominal_n: float
-    """First-limit press at the nominal point (N; inf: never)."""
-    nominal_limit: str
-    """What limits it ('peel at cup 2', ...)."""
-    worst_n: float
-    """Worst-case first-limit press over the set (N): a lower bound over the load vertices, the minimum over the grid."""
-    worst_limit: str
-    """What limits the worst case."""
-    upper_n: float
-    """The worst found among actual members of the set (N): the exact worst over the grid lies in [worst_n, upper_n]."""
-    driver: str
-    """The group (see :data:`~vacfix.robust.uncertainty.GROUPS`) that alone lowers the press most; '' when none lowers it."""
-    by_group: dict[str, float]
-    """Worst-case press when only that group varies (N), for every active group."""
-    worst_case: dict[str, Any]
-    """The member (vertex) of the set where the worst case occurs: mass, COM shift, press shift and tilt, mu, stiffness, placement."""
-    press_n: float
-    """The required press (N)."""
-
-    @property
-    def holds_nominal(self) -> bool:
-        """Holds the required press at the nominal point."""
-        return bool(holds(self.nominal_n, self.press_n))
-
-    @property
-    def holds_worst(self) -> bool:
-        """Holds the required press over the whole set."""
-        return bool(holds(self.worst_n, self.press_n))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON view (inf as None)."""
-        return {
-            "id": self.id, "nominal_threshold_n": _num(self.nominal_n), "nominal_limit": self.nominal_limit,
-            "nominal_holds": self.holds_nominal, "worst_threshold_n": _num(self.worst_n), "worst_limit": self.worst_limit,
-            "worst_holds": self.holds_worst, "worst_found_n": _num(self.upper_n), "driver": self.driver,
-            "by_group_n": {k: _num(v) for k, v in self.by_group.items()}, "worst_case": self.worst_case,
-        }
-
-
-def _num(v: float) -> float | None:
-    return None if not math.isfinite(v) else round(float(v), 6)
-
-
-@dataclass(frozen=True)
-class RobustAssessment:
-    """Nominal and worst-case verdicts of one configuration over an uncertainty set."""
+class _Judged:
+    """One configuration under the judge: what every threshold here is computed from."""
 
     kind: str
-    """The judge: 'compliance' or 'point'."""
-    press_n: float
-    """The required press (N)."""
-    uncertainty: UncertaintySet
-    """The set."""
-    screws: tuple[RobustScrew, ...]
-    """One per screw, in screw-file order."""
-    samples: dict[str, Any]
-    """How the set was discretised: load cases per screw, polygon sides, grid sizes."""
-    polygon: ComPolygon | None = None
-    """The COM robustness polygon with the other quantities at their worst (None when not asked for):
-    the COM region holds when it lies inside (``polygon.com_scale >= 1``)."""
-    polygon_nominal: ComPolygon | None = None
-    """The COM robustness polygon with everything else nominal: how far the COM alone may move."""
-    time_s: float = 0.0
-    """Wall time of the assessment (s)."""
-    notes: tuple[str, ...] = field(default_factory=tuple)
-    """What the reader should know about how the worst case was computed."""
+    points: NDArray[np.float64]  # (n, 3)
+    normals: NDArray[np.float64]  # (n, 3)
+    com: NDArray[np.float64]  # (3,) nominal COM
+    params: ComplianceParams  # the judge's nominal parameters
+    f_max: float  # the point judge's suction limit (N)
 
-    @property
-    def holds_nominal(self) -> bool:
-        """Every screw holds at the nominal point."""
-        return all(s.holds_nominal for s in self.screws)
-
-    @property
-    def holds_worst(self) -> bool:
-        """Every screw holds over the whole set: the configuration is robust."""
-        return all(s.holds_worst for s in self.screws)
-
-    @property
-    def worst_n(self) -> float:
-        """The worst screw's worst-case press (N): the robust search's key (over the load vertices)."""
-        return min(s.worst_n for s in self.screws)
-
-    @property
-    def failing(self) -> tuple[RobustScrew, ...]:
-        """Screws whose worst case fails."""
-        return tuple(s for s in self.screws if not s.holds_worst)
-
-    def message(self, n: int | None = None) -> str:
-        """One sentence: is the configuration robust, and if not, what fails where."""
-        what = f"the {n}-module configuration" if n else "the configuration"
-        if self.holds_worst:
-            return f"{what} holds every screw at {self.press_n:g} N over the whole uncertainty set ({self.uncertainty.describe()})"
-        parts = []
-        for s in self.failing[:4]:
-            wc = s.worst_case
-            where = f"{GROUP_NAMES.get(s.driver, s.driver)}" if s.driver else "the combination"
-            parts.append(f"{s.id} ({s.worst_limit or 'fails'} at {_fmt(s.worst_n)} N, driven by {where}; "
-                         f"mass {wc.get('mass_kg', 0):.3g} kg, COM shift {_vec(wc.get('com_shift_mm', [0, 0]))} mm)")
-        more = f" and {len(self.failing) - 4} more" if len(self.failing) > 4 else ""
-        nominal = "holds at the nominal point but " if self.holds_nominal else ""
-        return f"{what} {nominal}fails within the tolerances: screw(s) {'; '.join(parts)}{more}{self.margin_text()}"
-
-    def margin_text(self) -> str:
-        """'; COM margin: ...' from the polygon (empty without one)."""
-        poly = self.polygon
-        if poly is None:
-            return ""
-        if not poly.holds_at_nominal:
-            return "; it fails even with the COM at its nominal position, with the other quantities at their worst"
-        u = poly.worst_direction
-        dx, dy, _ = self.uncertainty.com_mm
-        reach = dx * abs(u[0]) + dy * abs(u[1]) if self.uncertainty.com_shape == "box" else math.hypot(dx * u[0], dy * u[1])
-        r = poly.min_radius_mm
-        text = (f"; COM margin: the COM may move {_fmt(r)} mm towards ({u[0]:+.2f}, {u[1]:+.2f}) before a screw fails"
-                f" (the tolerance reaches {reach:.3g} mm there)")
-        if math.isfinite(poly.com_scale):
-            text += f", the COM region would have to be {poly.com_scale:.2f} x its size to hold"
-        return text
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON view for plan.json (``robustness.configurations[n]``)."""
-        return {
-            "judge": self.kind, "press_n": self.press_n, "uncertainty": self.uncertainty.to_dict(), "samples": self.samples,
-            "holds_nominal": self.holds_nominal, "holds_worst": self.holds_worst, "worst_threshold_n": _num(self.worst_n),
-            "screws": [s.to_dict() for s in self.screws], "polygon": None if self.polygon is None else self.polygon.to_dict(),
-            "polygon_nominal": None if self.polygon_nominal is None else self.polygon_nominal.to_dict(),
-            "notes": list(self.notes), "time_s": round(self.time_s, 3),
-        }
-
-
-def _fmt(v: float) -> str:
-    return "never" if not math.isfinite(v) else f"{v:.2f}"
-
-
-def _vec(v: Sequence[float]) -> str:
-    return "(" + ", ".join(f"{float(x):+.3g}" for x in v[:2]) + ")"
+    def ratios(self, uset: UncertaintySet) -> Sequence[float]:
+        """The stiffness-ratio factors the grid takes (the point model has no stiffness)."""
+        return uset.ratio_grid() if self.kind == "compliance" else (1.0,)
 
 
 @dataclass(frozen=True)
@@ -248,8 +119,7 @@ class _Grid:
     place: NDArray[np.int64]  # (S,) placement draw of the worst
 
 
-def _over_grid(kind: str, pts: NDArray[np.float64], nrm: NDArray[np.float64], com: NDArray[np.float64], vl: VertexLoads,
-               params: ComplianceParams, f_max: float, uset: UncertaintySet, ratios: Sequence[float], draws: NDArray[np.float64]) -> _Grid:
+def _over_grid(j: _Judged, vl: VertexLoads, uset: UncertaintySet, ratios: Sequence[float], draws: NDArray[np.float64]) -> _Grid:
     s = vl.loads.n_screws
     worst = np.full(s, math.inf)
     limit = [""] * s
@@ -258,9 +128,9 @@ def _over_grid(kind: str, pts: NDArray[np.float64], nrm: NDArray[np.float64], co
     place = np.zeros(s, dtype=np.int64)
     first = True
     for r in ratios:
-        prm = robust_params(params, uset, r) if kind == "compliance" else params
+        prm = robust_params(j.params, uset, r) if j.kind == "compliance" else j.params
         for p in range(draws.shape[0]):
-            thr, lim = case_thresholds(kind, draws[p], nrm, com, vl.loads, prm, f_max)
+            thr, lim = case_thresholds(j.kind, draws[p], j.normals, j.com, vl.loads, prm, j.f_max)
             best, which = _per_screw(thr, vl.loads.screw, s)
             for k in range(s):
                 if first or best[k] < worst[k] - 1e-9:
@@ -269,66 +139,63 @@ def _over_grid(kind: str, pts: NDArray[np.float64], nrm: NDArray[np.float64], co
     return _Grid(worst, limit, case, ratio, place)
 
 
-def assess_robust_params(kind: str, points: NDArray[np.float64], normals: NDArray[np.float64], com: NDArray[np.float64],
-                         mass_kg: float, screws: Sequence[Any], params: ComplianceParams, f_max: float, press_n: float,
-                         uset: UncertaintySet, *, polygon: bool = True, seed: int = 0) -> RobustAssessment:
-    """:func:`assess_robust` from the judge's parameters (the search's and the tests' entry)."""
-    import time
+def _tolerances(j: _Judged) -> tuple[float, float]:
+    return (j.params.move_tol_mm, j.params.tilt_tol_deg)
 
-    t0 = time.perf_counter()
-    pts = np.asarray(points, dtype=np.float64)
-    nrm = np.asarray(normals, dtype=np.float64)
-    c = np.asarray(com, dtype=np.float64)
-    tol = (params.move_tol_mm, params.tilt_tol_deg)
-    ids = [str(s.id) for s in screws]
-    nominal = vertex_loads(mass_kg, c, screws, uset.only(), tol)
-    nom_thr, nom_lim = case_thresholds(kind, pts, nrm, c, nominal.loads, params, f_max)
 
-    full = vertex_loads(mass_kg, c, screws, uset, tol)
-    draws, shifts = placements(pts, nrm, uset, seed)
-    ratios = uset.ratio_grid() if kind == "compliance" else (1.0,)
-    grid = _over_grid(kind, pts, nrm, c, full, params, f_max, uset, ratios, draws)
-
+def _by_group(j: _Judged, mass_kg: float, screws: Sequence[Any], uset: UncertaintySet, seed: int) -> list[dict[str, float]]:
+    """Per screw, its worst case when only one group varies, for every active group (the point model: no mu nor stiffness)."""
     by_group: list[dict[str, float]] = [{} for _ in screws]
     for g in uset.active():
-        if kind == "point" and g in ("mu", "stiffness", "stiffness_ratio"):
+        if j.kind == "point" and g in ("mu", "stiffness", "stiffness_ratio"):
             continue
         sub = uset.only(g)
-        vl = vertex_loads(mass_kg, c, screws, sub, tol)
-        d, _ = placements(pts, nrm, sub, seed)
-        gg = _over_grid(kind, pts, nrm, c, vl, params, f_max, sub, sub.ratio_grid() if kind == "compliance" else (1.0,), d)
+        vl = vertex_loads(mass_kg, j.com, screws, sub, _tolerances(j))
+        d, _ = placements(j.points, j.normals, sub, seed)
+        gg = _over_grid(j, vl, sub, j.ratios(sub), d)
         for k in range(len(screws)):
             by_group[k][g] = float(gg.worst[k])
+    return by_group
 
+
+def _upper(j: _Judged, mass_kg: float, screws: Sequence[Any], uset: UncertaintySet, full: VertexLoads, grid: _Grid,
+           draws: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(S,) per screw, the worst found among actual members of the set at its worst grid point (the grid's worst when unsound)."""
     upper = grid.worst.copy()
-    if full.sound:
-        inner = vertex_loads(mass_kg, c, screws, uset, tol, inscribed=True)
-        for k in range(len(screws)):
-            p = draws[grid.place[k]]
-            if kind == "compliance":
-                prm = robust_params(params, uset, float(grid.ratio[k]))
-                thr = true_com_thresholds(p, nrm, c, inner, replace(prm, move_tol_mm=params.move_tol_mm), uset.com_mm[2])
-            else:
-                thr, _ = case_thresholds(kind, p, nrm, c, inner.loads, params, f_max)
-            mine = inner.loads.screw == k
-            upper[k] = float(thr[mine].min())
-
-    out = []
-    mu_w = (uset.mu_range[0] if uset.mu_range is not None else params.mu) if kind == "compliance" else None
+    if not full.sound:
+        return upper
+    inner = vertex_loads(mass_kg, j.com, screws, uset, _tolerances(j), inscribed=True)
     for k in range(len(screws)):
-        groups = by_group[k]
-        lower = {g: v for g, v in groups.items() if v < nom_thr[k] - 1e-6 * (1.0 + abs(v))}
-        driver = min(lower, key=lambda g: (lower[g], GROUPS.index(g))) if lower else ""
-        case = int(grid.case[k])
-        wc: dict[str, Any] = full.describe(case)
-        if kind == "compliance":
-            wc.update({"mu": mu_w, "stiffness_scale": uset.stiffness_scale[0], "stiffness_ratio": float(grid.ratio[k])})
-        wc["placement_shift_mm"] = np.round(shifts[grid.place[k]], 6).tolist()
-        out.append(RobustScrew(
-            id=ids[k], nominal_n=float(nom_thr[k]), nominal_limit=nom_lim[k], worst_n=float(grid.worst[k]), worst_limit=grid.limit[k],
-            upper_n=float(max(upper[k], grid.worst[k])), driver=driver, by_group=groups, worst_case=wc, press_n=press_n,
-        ))
-    samples: dict[str, Any] = {
+        p = draws[grid.place[k]]
+        if j.kind == "compliance":
+            prm = robust_params(j.params, uset, float(grid.ratio[k]))
+            thr = true_com_thresholds(p, j.normals, j.com, inner, replace(prm, move_tol_mm=j.params.move_tol_mm), uset.com_mm[2])
+        else:
+            thr, _ = case_thresholds(j.kind, p, j.normals, j.com, inner.loads, j.params, j.f_max)
+        mine = inner.loads.screw == k
+        upper[k] = float(thr[mine].min())
+    return upper
+
+
+def _driver(groups: dict[str, float], nominal: float) -> str:
+    """The group that alone lowers the screw's press most ('' when none lowers it)."""
+    lower = {g: v for g, v in groups.items() if v < nominal - 1e-6 * (1.0 + abs(v))}
+    return min(lower, key=lambda g: (lower[g], GROUPS.index(g))) if lower else ""
+
+
+def _worst_case(j: _Judged, uset: UncertaintySet, full: VertexLoads, grid: _Grid, shifts: NDArray[np.float64], k: int) -> dict[str, Any]:
+    """Screw k's worst case as a member of the set."""
+    wc: dict[str, Any] = full.describe(int(grid.case[k]))
+    if j.kind == "compliance":
+        mu_w = uset.mu_range[0] if uset.mu_range is not None else j.params.mu
+        wc.update({"mu": mu_w, "stiffness_scale": uset.stiffness_scale[0], "stiffness_ratio": float(grid.ratio[k])})
+    wc["placement_shift_mm"] = np.round(shifts[grid.place[k]], 6).tolist()
+    return wc
+
+
+def _samples(uset: UncertaintySet, full: VertexLoads, ratios: Sequence[float], draws: NDArray[np.float64]) -> dict[str, Any]:
+    """How the set was discretised."""
+    return {
         "load_cases_per_screw": full.cases_per_screw().tolist(),
         "load_cases": full.n_cases,
         "cone_sides": uset.cone_sides if uset.press_cone_deg > 0 else 0,
@@ -337,6 +204,10 @@ def assess_robust_params(kind: str, points: NDArray[np.float64], normals: NDArra
         "placement_draws": int(draws.shape[0]),
         "grid_evaluations": int(len(ratios) * draws.shape[0]),
     }
+
+
+def _notes(kind: str, uset: UncertaintySet, ratios: Sequence[float], draws: NDArray[np.float64]) -> list[str]:
+    """How the worst case was computed, for the reader."""
     notes = [
         "mass, COM and press point: vertices of the set (exact for a box); press cone"
         + (" and COM ellipse" if uset.com_shape == "ellipsoid" else "")
@@ -346,12 +217,41 @@ def assess_robust_params(kind: str, points: NDArray[np.float64], normals: NDArra
     if kind == "compliance" and uset.com_radius_mm > 0:
         notes.append(f"'moves' is checked at the nominal COM with the tolerance lowered by tilt_tol x {uset.com_radius_mm:.3g} mm "
                      "(the farthest COM of the set)")
+    return notes
+
+
+def assess_robust_params(kind: str, points: NDArray[np.float64], normals: NDArray[np.float64], com: NDArray[np.float64],
+                         mass_kg: float, screws: Sequence[Any], params: ComplianceParams, f_max: float, press_n: float,
+                         uset: UncertaintySet, *, polygon: bool = True, seed: int = 0) -> RobustAssessment:
+    """:func:`assess_robust` from the judge's parameters (the search's and the tests' entry)."""
+    import time
+
+    t0 = time.perf_counter()
+    j = _Judged(kind, np.asarray(points, dtype=np.float64), np.asarray(normals, dtype=np.float64), np.asarray(com, dtype=np.float64),
+                params, f_max)
+    ids = [str(s.id) for s in screws]
+    nominal = vertex_loads(mass_kg, j.com, screws, uset.only(), _tolerances(j))
+    nom_thr, nom_lim = case_thresholds(kind, j.points, j.normals, j.com, nominal.loads, params, f_max)
+
+    full = vertex_loads(mass_kg, j.com, screws, uset, _tolerances(j))
+    draws, shifts = placements(j.points, j.normals, uset, seed)
+    ratios = j.ratios(uset)
+    grid = _over_grid(j, full, uset, ratios, draws)
+    by_group = _by_group(j, mass_kg, screws, uset, seed)
+    upper = _upper(j, mass_kg, screws, uset, full, grid, draws)
+    out = [RobustScrew(
+        id=ids[k], nominal_n=float(nom_thr[k]), nominal_limit=nom_lim[k], worst_n=float(grid.worst[k]), worst_limit=grid.limit[k],
+        upper_n=float(max(upper[k], grid.worst[k])), driver=_driver(by_group[k], nom_thr[k]), by_group=by_group[k],
+        worst_case=_worst_case(j, uset, full, grid, shifts, k), press_n=press_n,
+    ) for k in range(len(screws))]
+    samples = _samples(uset, full, ratios, draws)
+    notes = _notes(kind, uset, ratios, draws)
     poly = poly_nominal = None
     if polygon:
-        poly = com_polygon(kind, pts, nrm, c, mass_kg, screws, params, f_max, press_n, uset, others="worst")
-        poly_nominal = com_polygon(kind, pts, nrm, c, mass_kg, screws, params, f_max, press_n, uset, others="nominal")
+        poly, poly_nominal = com_polygons(kind, j.points, j.normals, j.com, mass_kg, screws, params=params, f_max=f_max, press_n=press_n,
+                                          uset=uset)
         samples["polygon_directions"] = uset.polygon_directions
-        notes.append("COM polygons: at the plan's placement and the nominal stiffness ratio")
+        notes.append(POLYGON_NOTE)
     return RobustAssessment(kind=kind, press_n=press_n, uncertainty=uset, screws=tuple(out), samples=samples, polygon=poly,
                             polygon_nominal=poly_nominal, time_s=time.perf_counter() - t0, notes=tuple(notes))
 
@@ -376,5 +276,5 @@ def assess_robust(points: NDArray[np.float64], normals: NDArray[np.float64], com
     from vacfix.assess import compliance_params
 
     kind = "point" if config.profile == "paper" else "compliance"
-    return assess_robust_params(kind, points, normals, com, mass_kg, screws, compliance_params(cup, config), cup.f_max_n,
-                                config.press_n, uset, polygon=polygon, seed=seed)
+    return assess_robust_params(kind, points, normals, com, mass_kg, screws, params=compliance_params(cup, config), f_max=cup.f_max_n,
+                                press_n=config.press_n, uset=uset, polygon=polygon, seed=seed)
