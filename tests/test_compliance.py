@@ -85,6 +85,35 @@ def test_two_cups_under_a_moment_about_their_line_peel_where_the_ring_bound_says
     assert strict.threshold[0] == pytest.approx(2 * CUP.k_bending * math.radians(1.0) / e, rel=1e-9)
 
 
+def test_a_part_on_two_cups_is_an_inverted_pendulum_on_their_bending_stiffness() -> None:
+    """Gravity's geometric stiffness: two vertical cups on the x axis, the COM h above their line.
+
+    About that line only the cups' bending resists (2 k_b: the part's tangential
+    give lets it turn about the contact line), and the weight W at the COM turns
+    it further as it tilts, a moment W h theta. A tool torque tau about x then
+    turns it by tau / (2 k_b - W h), and past W h = 2 k_b it tips over under its
+    own weight.
+    """
+    d, h, tau = 40.0, 50.0, 30.0
+    pts = np.array([[-d, 0.0, 0.0], [d, 0.0, 0.0]])
+    com = np.array([0.0, 0.0, h])
+    loose = ComplianceParams(radius=8.7, f_max=5.7, mu=0.5, k_normal=30, k_tangential=15, move_tol_mm=1e9, tilt_tol_deg=1e9)
+    hinge = 2 * loose.k_bending
+    w1 = np.array([[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]])
+    for frac in (0.0, 0.3, 0.8):
+        weight = frac * hinge / h
+        w0 = np.array([[0.0, 0.0, -weight, tau, 0.0, 0.0]])
+        comp = evaluate(pts, np.tile(UP, (2, 1)), com, w0, w1, loose)
+        assert comp.twist0[0, 3] == pytest.approx(tau / (hinge - weight * h), rel=1e-9)
+        assert comp.threshold[0] > 0
+    for frac, tips in ((0.99, False), (1.01, True)):
+        w0 = np.array([[0.0, 0.0, -frac * hinge / h, 0.0, 0.0, 0.0]])
+        comp = evaluate(pts, np.tile(UP, (2, 1)), com, w0, w1, loose)
+        assert bool(comp.threshold[0] == 0.0) is tips
+        if tips:
+            assert LIMITS[int(comp.limit[0])] == "tilts"
+
+
 @pytest.mark.parametrize("seed", range(25))
 def test_closed_form_exits_equal_bisection_on_the_limits(seed: int) -> None:
     case = random_scene(seed, n_candidates=4, n_screws=3)

@@ -147,17 +147,27 @@ def test_robust_params_refuse_a_mu_outside_the_range_and_a_com_region_beyond_the
 
 @pytest.mark.parametrize("seed", range(5))
 def test_stiffness_scale_changes_only_the_motion_and_mu_only_loosens(seed):
-    """Why the smallest scale and the smallest mu are exact worst cases."""
+    """Why the smallest scale and the smallest mu are the worst cases.
+
+    The springs alone (the COM level with the contacts: no geometric stiffness) share
+    the load the same way at any scale and only move more; gravity's geometric
+    stiffness W h then weighs more against softer springs, which shifts the shares a
+    little: softer is worse up to that shift (measured: at most 0.16 % better, in 20
+    of 1,200 random configurations at scales 0.6 and 0.7).
+    """
     case = random_scene(700 + seed, n_candidates=6, n_screws=3, tilt=0.3)
     s = case.scene
     sel = np.arange(3)
-    a = evaluate(s.points[sel], s.normals[sel], s.com, case.loads.w0, case.loads.w1, CUP)
     soft = dataclasses.replace(CUP, k_normal=0.6 * CUP.k_normal, k_tangential=0.6 * CUP.k_tangential)
-    b = evaluate(s.points[sel], s.normals[sel], s.com, case.loads.w0, case.loads.w1, soft)
+    level = np.array([*s.com[:2], s.points[sel, 2].mean()])  # mean lever 0
+    a = evaluate(s.points[sel], s.normals[sel], level, case.loads.w0, case.loads.w1, CUP)
+    b = evaluate(s.points[sel], s.normals[sel], level, case.loads.w0, case.loads.w1, soft)
     np.testing.assert_allclose(b.wrench0, a.wrench0, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(b.wrench1, a.wrench1, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(b.twist1, a.twist1 / 0.6, rtol=1e-9, atol=1e-12)
-    assert np.all(b.threshold <= a.threshold + 1e-9)
+    a = evaluate(s.points[sel], s.normals[sel], s.com, case.loads.w0, case.loads.w1, CUP)
+    b = evaluate(s.points[sel], s.normals[sel], s.com, case.loads.w0, case.loads.w1, soft)
+    assert np.all(b.threshold <= a.threshold * 1.005 + 1e-9)
     last = np.zeros(3)
     for mu in (0.1, 0.3, 0.5, 0.7, 1.0):
         t = evaluate(s.points[sel], s.normals[sel], s.com, case.loads.w0, case.loads.w1, dataclasses.replace(CUP, mu=mu)).threshold

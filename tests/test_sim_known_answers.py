@@ -208,3 +208,29 @@ def test_two_cups_hold_a_tall_part_only_if_bending_beats_its_weights_tipping_mom
     assert sim.settled is stable
     tilt = np.degrees(np.arccos(np.clip(ref.rot[2, 2], -1, 1)))
     assert bool(tilt < 1.0) is stable
+
+
+def test_a_tall_part_on_two_cups_leaves_tolerance_where_the_softened_judge_says() -> None:
+    """Gravity's geometric stiffness is physics MuJoCo has too: a 0.6 kg part whose COM is 58 mm above the
+    line of two cups turns 15 % more under a press than the springs alone give. The judge (softened by
+    W h) and MuJoCo agree on the press that takes it out of tolerance; the unsoftened springs would not."""
+    from vacfix.models.compliance import ComplianceParams, candidate_matrices, evaluate
+
+    mass, com = 0.6, np.array([0.0, 4.0, 58.0])
+    pts, nrm = np.array([[-26.0, 0.0, 0.0], [26.0, 0.0, 0.0]]), np.tile([0.0, 0.0, 1.0], (2, 1))
+    e = np.array([0.12, 0.1, 0.15])
+    inertia = mass / 12 * np.diag([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
+    screw, axis = np.array([-20.0, 3.0, 120.0]), np.array([0.0, 0.0, -1.0])
+    w0 = np.array([[0.0, 0.0, -mass * 9.81, 0.0, 0.0, 0.0]])
+    w1 = np.array([[*axis, *np.cross(screw - com, axis)]])
+    params = ComplianceParams(radius=CUP.radius_mm, f_max=CUP.f_max_n, mu=MU, k_normal=30.0, k_tangential=15.0, ell=1.0)
+    judge = float(evaluate(pts, nrm, com, w0, w1, params).threshold[0])
+    k, _ = candidate_matrices(pts, nrm, com, params)
+    u1 = np.linalg.solve(k.sum(axis=0), w1[0])  # the springs alone
+    springs = min(TOL_MM / np.linalg.norm(u1[:3]), np.radians(TOL_DEG) / np.linalg.norm(u1[3:]))
+    sim = Simulator(scene_from_contacts(mass, com, inertia, pts, nrm, CUP), SimParams(mu=MU))
+    ref = sim.settle()
+    tr = sim.press(PressLoad(screw, axis), [Segment(0.5, 0.7 * judge), Segment(3.0, 1.3 * judge)], ref)
+    mujoco_n = tr.first_exceed_press(TOL_MM, TOL_DEG)
+    assert mujoco_n == pytest.approx(judge, rel=0.03)
+    assert mujoco_n < 0.92 * springs

@@ -5,7 +5,7 @@ The worst case of a screw is the smallest first-limit press over
 * the load cases of :func:`vacfix.robust.cases.vertex_loads` (mass, COM,
   press point and direction: vertices of a polytope containing the set) at
   the parameters of :func:`vacfix.robust.cases.robust_params` (mu and the
-  common stiffness scale at their exact worst) — the robust search's key —
+  common stiffness scale at their worst, the smallest) — the robust search's key —
 * times a grid over what changes the fixture's stiffness: the stiffness-ratio
   factors of :meth:`UncertaintySet.ratio_grid` and up to ``placement_samples``
   placements (every module at a corner of its +- placement_mm square).
@@ -211,7 +211,7 @@ def _notes(kind: str, uset: UncertaintySet, ratios: Sequence[float], draws: NDAr
     notes = [
         "mass, COM and press point: vertices of the set (exact for a box); press cone"
         + (" and COM ellipse" if uset.com_shape == "ellipsoid" else "")
-        + ": circumscribing polygons (sound, conservative); mu and the stiffness scale at their exact worst",
+        + ": circumscribing polygons (sound, conservative); mu and the stiffness scale at their worst",
         f"stiffness ratio and module placement: sampled ({len(ratios)} x {draws.shape[0]} grid), not bounded",
     ]
     if kind == "compliance" and uset.com_radius_mm > 0:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from vacfix.models.compliance import ComplianceParams, candidate_matrices, scale_loads
+from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.search import kernels
@@ -128,7 +128,8 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         k, h = candidate_matrices(pts, nrm, space.com, kp)
         mat, wmap = k[tree.order], h[tree.order]
         node_mat, node_wmap = k[rep], h[rep]
-        node_geo = _compliance_groups(tree, pts, nrm, rep, kp)
+        node_geo = _compliance_groups(tree, pts, nrm, rep, kp, space.com)
+        geo0 = exact_geo(pts[tree.order], space.com)
         w0, w1 = scale_loads(loads.w0, kp.ell), scale_loads(loads.w1, kp.ell)
         k_trans = max(kp.k_normal, kp.k_tangential)
         k_rot = max(kp.k_bending, kp.k_torsion)
@@ -143,6 +144,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         node_mat = np.zeros((tree.n_nodes, 1, 1))
         node_wmap = cols[rep][:, :, None]
         node_geo = np.zeros((tree.n_nodes, 3))
+        geo0 = np.zeros((c, GEO))
         node_of, member = _pairs(tree)
         np.maximum.at(node_geo[:, 0], node_of, np.linalg.norm(cols[member] - cols[rep[node_of]], axis=1))
         w0, w1 = -loads.w0, -loads.w1
@@ -156,7 +158,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         lo=tree.lo, hi=tree.hi, left=tree.left, right=tree.right, cell=tree.cell, box=tree.box, diam=tree.diam,
         pts=pts[tree.order], cand_cell=(space.cells[subset][tree.order] if cells is not None else np.zeros(c, dtype=np.int64)),
         orig=subset[tree.order],
-        mat=mat, wmap=wmap, geo0=np.zeros((c, 3)), node_mat=node_mat, node_wmap=node_wmap, node_geo=node_geo,
+        mat=mat, wmap=wmap, geo0=geo0, node_mat=node_mat, node_wmap=node_wmap, node_geo=node_geo,
         node_nz_min=_node_min(tree, nrm[:, 2]),
         w0=np.ascontiguousarray(w0), w1=np.ascontiguousarray(w1), w0_raw=np.ascontiguousarray(loads.w0),
         w1_raw=np.ascontiguousarray(loads.w1),
@@ -194,8 +196,9 @@ def _medoids(tree: Tree, pts: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def _compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep: NDArray[np.int64],
-                       kp: ComplianceParams) -> NDArray[np.float64]:
-    """(M, 3) per node: (dr, alpha, dq) of its members against its representative (see judge_cases).
+                       kp: ComplianceParams, com: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M, 5) per node: (dr, alpha, dq) of its members against its representative and the range of
+    their levers com_z - z (see judge_cases).
 
     dq is the relative change of a cup's stiffness when its normal turns by the angle between a
     member's and the representative's normals: with the stiffness isotropic in the tangent plane it
@@ -217,10 +220,15 @@ def _compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.flo
         tr, det = m11 + m22, m11 * m22 - m12 * m12
         disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
         dq = np.maximum(dq, np.maximum(np.abs(tr / 2 + disc), np.abs(tr / 2 - disc)))
-    geo = np.zeros((tree.n_nodes, 3))
+    geo = np.zeros((tree.n_nodes, GEO))
     np.maximum.at(geo[:, 0], node, dr)
     np.maximum.at(geo[:, 1], node, 2 * np.sin(ang / 2))
     np.maximum.at(geo[:, 2], node, dq)
+    lever = com[2] - pts[member, 2]
+    geo[:, 3] = np.inf
+    geo[:, 4] = -np.inf
+    np.minimum.at(geo[:, 3], node, lever)
+    np.maximum.at(geo[:, 4], node, lever)
     return geo
 
 

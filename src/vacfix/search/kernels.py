@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vacfix._jit import jit
-from vacfix.models.compliance import judge_cases, moment_caps
+from vacfix.models.compliance import SCRATCH, judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point import point_cases
 from vacfix.search.constraints import margin_of
@@ -235,7 +235,7 @@ def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> fl
                 ksum[i, j] = t
         if inverse_spd(ksum, kinv, work) <= 0.0:
             return 0.0
-        if bar > -math.inf and moment_caps(kinv, pos, p.geo0, p.w0, p.prm, s.caps):
+        if bar > -math.inf and moment_caps(kinv, pos, p.geo0, p.w0, p.prm, s.caps, s.vec):
             n = p.n
             boxes = s.xy[:n]
             for a in range(n):
@@ -427,16 +427,12 @@ def _energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
 
 
 @jit
-def _tipping_bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
-    """The tipping bound of a node tuple (see _tipping)."""
-    n = p.n
-    boxes = s.xy[:n]
-    nz = s.vec[32 : 32 + n]
-    for a in range(n):
+def _node_boxes(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
+    """The nodes' boxes into s.xy[:n] and their smallest normal z into s.vec[32:32 + n] (for _tipping)."""
+    for a in range(p.n):
         for i in range(6):
-            boxes[a, i] = p.box[nodes[a], i]
-        nz[a] = p.node_nz_min[nodes[a]]
-    return _tipping(p, boxes, nz, s.caps, False, bar)
+            s.xy[a, i] = p.box[nodes[a], i]
+        s.vec[32 + a] = p.node_nz_min[nodes[a]]
 
 
 @jit
@@ -475,6 +471,16 @@ def _tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], ca
     den = cmin - mu * smax
     if den <= 0.0:
         return math.inf
+    if not compliant:
+        # gravity's geometric moment on the part's rotation theta, at most W h |theta|, and while it holds
+        # |theta| <= kappa (N_j + f_max) at every cup (its bending and torsion within their limits):
+        # a share W h kappa / n of it is one more bending arm per cup
+        k_b, k_tau = p.prm[9], p.prm[10]
+        kappa = math.sqrt((r / (2.0 * k_b)) ** 2 + (r * mu / k_tau) ** 2)
+        weight = 0.0
+        for case in range(p.w0_raw.shape[0]):
+            weight = max(weight, -p.w0_raw[case, 2])
+        rho = rho + weight * max(p.com[2] - zlo, 0.0) * kappa / n
     q = ((0.0 if compliant else rho) + xz * smax + mu * (xz + r * smax)) / den
     best = math.inf
     for a in range(n):
@@ -537,7 +543,8 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
     n = p.n
     sel = nodes[:n]
     if p.judge == COMPLIANCE:
-        ub = _tipping_bound(p, s, nodes, bar)
+        _node_boxes(p, s, nodes)
+        ub = _tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
         if ub < bar:
             return ub
         kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
@@ -548,9 +555,9 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
                     t += p.node_mat[sel[c], i, j]
                 ksum[i, j] = t
         if inverse_spd(ksum, kinv, work) > 0.0:
-            if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps):
-                boxes = s.xy[:n]
-                ub = min(ub, _tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True, bar))
+            if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps, s.vec):
+                _node_boxes(p, s, nodes)
+                ub = min(ub, _tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, True, bar))
                 if ub < bar:
                     return ub
             ub = min(ub, judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar, s.out, False,
@@ -748,7 +755,7 @@ def make_state(n_cases: int, capacity: int) -> State:
         order=np.arange(n_cases, dtype=np.int64),
         out=np.zeros((n_cases, 3)),
         mats=np.zeros((3, 6, 6)),
-        vec=np.zeros(64),
+        vec=np.zeros(SCRATCH),
         xy=np.zeros((4, 6)),
         ids=np.zeros(4, dtype=np.int64),
         caps=np.zeros(n_cases),

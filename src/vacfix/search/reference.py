@@ -118,9 +118,15 @@ def compliance_thresholds(
         g[3:, 3:] = rt
         gs.append(g)
     k = sum(g.T @ d @ g for g in gs)
+    lever = float(np.mean([scene.com[2] - scene.points[i][2] for i in sel]))
     out = []
     for w0, w1 in loads(scene):
-        u0, u1 = np.linalg.solve(k, w0), np.linalg.solve(k, w1)
+        # gravity's geometric stiffness: the weight at the COM, lever above the contacts, on tilts about x and y
+        k_eff = k - float(-w0[2]) * lever * np.diag([0.0, 0, 0, 1, 1, 0])
+        if np.linalg.eigvalsh(0.5 * (k_eff + k_eff.T)).min() <= 0:
+            out.append(0.0)  # it tips over under its own weight
+            continue
+        u0, u1 = np.linalg.solve(k_eff, w0), np.linalg.solve(k_eff, w1)
         fns: list[Callable[[float], float]] = [_affine(float(np.linalg.norm(u1[:3])), -move_tol),
                                                _affine(math.degrees(float(np.linalg.norm(u1[3:]))), -tilt_tol_deg)]
         for g in gs:
