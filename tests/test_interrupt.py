@@ -106,6 +106,13 @@ def test_signal_in_the_first_seconds(tmp_path, sig):
             # (the shell's status 143): silently, and before anything could be written.
             assert err == "", err
             continue
+        if sig == signal.SIGINT and proc.returncode == -signal.SIGINT and k == 0:
+            # Only at the first delay, on a loaded machine: a Ctrl-C while the interpreter starts (site, the
+            # editable install's path hooks) or imports the package's first lines, before vacfix.cli's
+            # handler exists, is Python's: it ends the process by SIGINT (the shell's 130), before
+            # anything could be written (measured: 1 in 6 runs at 0.15 s with both cores busy).
+            assert "vacfix:" not in err, err
+            continue
         assert proc.returncode == (130 if sig == signal.SIGINT else 143), (delay, proc.returncode, err)
         assert one_line(err).startswith(f"vacfix: {'interrupted' if sig == signal.SIGINT else 'terminated'}"), (delay, err)
 
