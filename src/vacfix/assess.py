@@ -68,7 +68,7 @@ def assess(
     out = np.zeros((loads.n_cases, 3))
     forces = np.zeros((loads.n_cases, 2, n))
     point_cases(cols, np.arange(n, dtype=np.int64), np.zeros(n), -loads.w0, -loads.w1, np.arange(loads.n_cases, dtype=np.int64),
-                cup.f_max_n, -math.inf, out, True, forces)
+                cup.f_max_n, -math.inf, out=out, record=True, f_out=forces)
     p_thr, p_case = _per_screw_min(out[:, 0], loads.screw, loads.n_screws)
 
     lp = lp_bounds(points, normals, com, loads.w0, loads.w1, cup.radius_mm, cup.f_max_n, config.mu)

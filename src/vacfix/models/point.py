@@ -11,21 +11,26 @@ with gravity (0, 0, -m g) at c, the press f·a at the screw s (moment
 solution in mm, N, N·mm is what reproduces the paper's Table I. Because b is
 affine in the press force f, so is F: F(f) = alpha + f·beta. The press at
 which contact j first needs more than f_max of suction is therefore exact.
+
+The compiled form of the same model, for the search and the report, is
+:func:`vacfix.models.point_core.point_cases` (importable from here).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
 from vacfix.config import G
 from vacfix.inputs.screws import Screw
-from vacfix.models.limits import INF, linear_exit
-from vacfix.models.linalg import frobenius, inverse_spd, matvec, norm
+from vacfix.models.point_core import point_cases
+
+__all__ = [
+    "Loads", "PointStatics", "affine_forces", "build_equilibrium", "build_loads", "candidate_columns", "invert_gram",
+    "overload_threshold", "point_cases", "pseudo_inverse", "solve_lstsq_reference", "solve_point_statics",
+]
 
 
 @dataclass(frozen=True)
@@ -192,198 +197,9 @@ def solve_lstsq_reference(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDA
     return out
 
 
-# --- the compiled point model: one implementation for the search, the report and the paper profile ---
+# --- the compiled point model's data (the model itself: vacfix.models.point_core.point_cases) ---
 
 
 def candidate_columns(points: NDArray[np.float64], normals: NDArray[np.float64], com: NDArray[np.float64]) -> NDArray[np.float64]:
     """(C, 6) each candidate's equilibrium column a = [n; (p - c) x n] (mm, unscaled: the paper's units)."""
     return np.concatenate([normals, np.cross(points - com, normals)], axis=1)
-
-
-@jit
-def _pseudo_inverse(gram: NDArray[np.float64], cols: NDArray[np.float64], sel: NDArray[np.int64], out: NDArray[np.float64]) -> None:
-    """out (n, 6) = the minimum-norm least-squares inverse of A = [cols[sel[j]]] for a rank-deficient A.
-
-    From the eigen-decomposition of the Gram matrix A^T A (cyclic Jacobi, n <= 4):
-    A+ = V diag(1 / lambda) V^T A^T over the eigenvalues above 1e-12 of the largest
-    (singular values above 1e-6 of the largest; numerically zero ones dropped).
-    """
-    n = gram.shape[0]
-    a = gram.copy()
-    v = np.eye(n)
-    for _ in range(60):
-        off = 0.0
-        for i in range(n):
-            for j in range(i + 1, n):
-                off += a[i, j] * a[i, j]
-        if off < 1e-300:
-            break
-        for p_ in range(n):
-            for q in range(p_ + 1, n):
-                if abs(a[p_, q]) < 1e-300:
-                    continue
-                theta = (a[q, q] - a[p_, p_]) / (2.0 * a[p_, q])
-                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
-                c = 1.0 / math.sqrt(t * t + 1.0)
-                s_ = t * c
-                for k in range(n):
-                    akp, akq = a[k, p_], a[k, q]
-                    a[k, p_] = c * akp - s_ * akq
-                    a[k, q] = s_ * akp + c * akq
-                for k in range(n):
-                    apk, aqk = a[p_, k], a[q, k]
-                    a[p_, k] = c * apk - s_ * aqk
-                    a[q, k] = s_ * apk + c * aqk
-                for k in range(n):
-                    vkp, vkq = v[k, p_], v[k, q]
-                    v[k, p_] = c * vkp - s_ * vkq
-                    v[k, q] = s_ * vkp + c * vkq
-    top = 0.0
-    for i in range(n):
-        top = max(top, a[i, i])
-    for r in range(n):
-        for c6 in range(6):
-            acc = 0.0
-            for e in range(n):
-                lam = a[e, e]
-                if lam > 1e-12 * top:
-                    # (V diag(1/lam) V^T)[r, j] summed with A^T[j, c6]
-                    w = 0.0
-                    for j in range(n):
-                        w += v[j, e] * cols[sel[j], c6]
-                    acc += v[r, e] * w / lam
-            out[r, c6] = acc
-
-
-@jit
-def point_cases(
-    cols: NDArray[np.float64],
-    sel: NDArray[np.int64],
-    eta: NDArray[np.float64],
-    b0: NDArray[np.float64],
-    b1: NDArray[np.float64],
-    order: NDArray[np.int64],
-    f_max: float,
-    bar: float,
-    out: NDArray[np.float64],
-    record: bool,
-    f_out: NDArray[np.float64],
-) -> float:
-    """The point model's overload press per load case (least squares, SPEC's units); the worst.
-
-    Contact j carries f_j n_j; A F = b, A = [a_sel[0] ... a_sel[n-1]], b = -W,
-    solved by least squares through the normal equations when A^T A is well
-    conditioned (determinant above 1e-9 (trace / n)^n), else by the SVD
-    pseudo-inverse (numpy.linalg.lstsq's minimum-norm answer). F is affine
-    in the press, F = F0 + f F1; contact j overloads when F_j < -f_max.
-
-    Args:
-        cols: (M, 6) equilibrium columns; contact j uses cols[sel[j]].
-        sel: (n,) rows of the contacts.
-        eta: (M,) bounds on |a_i - cols[m]| over a group (zeros: exact). When
-            bounding, an ill-conditioned representative gives +inf.
-        b0, b1: (L, 6) right-hand sides -W0, -W1.
-        order: load cases in the order to try.
-        f_max: suction limit per contact (N).
-        bar: stop once the worst is below this.
-        out: (L, 3) receives [overload press, code 1, contact] per load case.
-        record: also write the forces.
-        f_out: (L, 2, n) receives F0 and F1.
-
-    Returns:
-        The smallest overload press over the load cases evaluated.
-    """
-    n = sel.shape[0]
-    gram = np.empty((n, n))
-    ginv = np.empty((n, n))
-    work = np.zeros((n, n))
-    bounding = False
-    for j in range(n):
-        if eta[sel[j]] > 0.0:
-            bounding = True
-    for j in range(n):
-        for k in range(n):
-            s = 0.0
-            for i in range(6):
-                s += cols[sel[j], i] * cols[sel[k], i]
-            gram[j, k] = s
-    trace = 0.0
-    for j in range(n):
-        trace += gram[j, j]
-    det = inverse_spd(gram, ginv, work)
-    good = det > 1e-9 * (trace / n) ** n
-    pinv = np.zeros((n, 6))
-    amp = 0.0
-    eps_g = 0.0
-    eta_y = 0.0
-    if not good:
-        if bounding:
-            for c in range(order.shape[0]):
-                out[order[c], 0] = INF
-                out[order[c], 1] = 0
-                out[order[c], 2] = -1
-            return INF
-        _pseudo_inverse(gram, cols, sel, pinv)
-    elif bounding:
-        for j in range(n):
-            aj = norm(cols[sel[j]], 0, 6)
-            ej = eta[sel[j]]
-            eta_y += ej * ej
-            for k in range(n):
-                ak = norm(cols[sel[k]], 0, 6)
-                ek = eta[sel[k]]
-                x = aj * ek + ej * ak + ej * ek
-                eps_g += x * x
-        eps_g = math.sqrt(eps_g)
-        eta_y = math.sqrt(eta_y)
-        kappa = frobenius(ginv)
-        if kappa * eps_g >= 0.9:
-            for c in range(order.shape[0]):
-                out[order[c], 0] = INF
-                out[order[c], 1] = 0
-                out[order[c], 2] = -1
-            return INF
-        amp = kappa / (1.0 - kappa * eps_g)
-    y0 = np.empty(n)
-    y1 = np.empty(n)
-    f0 = np.empty(n)
-    f1 = np.empty(n)
-    worst = INF
-    for oc in range(order.shape[0]):
-        case = order[oc]
-        if good:
-            for j in range(n):
-                s0 = 0.0
-                s1 = 0.0
-                for i in range(6):
-                    s0 += cols[sel[j], i] * b0[case, i]
-                    s1 += cols[sel[j], i] * b1[case, i]
-                y0[j] = s0
-                y1[j] = s1
-            matvec(ginv, y0, f0)
-            matvec(ginv, y1, f1)
-        else:
-            matvec(pinv, b0[case], f0)
-            matvec(pinv, b1[case], f1)
-        e0 = 0.0
-        e1 = 0.0
-        if bounding:
-            e0 = amp * (norm(b0[case], 0, 6) * eta_y + eps_g * norm(f0, 0, n))
-            e1 = amp * (norm(b1[case], 0, 6) * eta_y + eps_g * norm(f1, 0, n))
-        best = INF
-        cup = -1
-        for j in range(n):
-            if record:
-                f_out[case, 0, j] = f0[j]
-                f_out[case, 1, j] = f1[j]
-            t = linear_exit(-f_max - f0[j] - e0, -(f1[j] + e1))
-            if t < best:
-                best, cup = t, j
-        out[case, 0] = best
-        out[case, 1] = 1 if cup >= 0 else 0
-        out[case, 2] = cup
-        if best < worst:
-            worst = best
-            if worst < bar:
-                return worst
-    return worst

@@ -63,7 +63,7 @@ def case_thresholds(kind: str, points: NDArray[np.float64], normals: NDArray[np.
     cols = candidate_columns(points, normals, com)
     out = np.zeros((loads.n_cases, 3))
     point_cases(cols, np.arange(n, dtype=np.int64), np.zeros(n), -loads.w0, -loads.w1, np.arange(loads.n_cases, dtype=np.int64),
-                f_max, -math.inf, out, False, np.zeros((1, 2, n)))
+                f_max, -math.inf, out=out, record=False, f_out=np.zeros((1, 2, n)))
     thr = out[:, 0].copy()
     return thr, [f"overload at contact {int(out[k, 2]) + 1}" if math.isfinite(thr[k]) and out[k, 2] >= 0 else "" for k in range(thr.size)]
 

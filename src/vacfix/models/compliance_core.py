@@ -1,0 +1,279 @@
+"""The compiled core of the compliance judge: each load case's first-limit press.
+
+One implementation serves the exact judge (:func:`evaluate_configuration`,
+behind :func:`vacfix.models.compliance.evaluate`), the search's upper bound
+over a group of configurations and the robustness check; the model and its
+limits are described in :mod:`vacfix.models.compliance`.
+
+**Groups.** The judge is exact when every cup's ``geo`` row has zero sizes
+and equal levers. Otherwise each cup j stands for any candidate within
+``geo[sel[j]] = (dr, alpha, dq, lever_lo, lever_hi)`` of the representative
+whose matrices are h[sel[j]] and whose stiffness is summed in kinv: dr the
+largest distance of a member from it (mm), alpha = |Q - I| for the rotation
+Q between their normals, dq the relative change of the cup's stiffness that
+rotation makes, lever_lo..lever_hi the members' levers. The true elastic
+stiffness then lies within (1 +- eta_c) of the representative's in the
+Loewner order, eta_c = sum_j (dq_j + 2 a_j sqrt(1 + dq_j) + a_j^2) with
+a_j = dr_j sqrt(k_max c_rot) (moving a cup by dr is a congruence of its
+stiffness by a near-identity transport; c_rot bounds the fixture's
+rotational compliance), and the softened one within (1 +- eta) of the
+representative's softened at the levers' centre (see
+:func:`vacfix.models.softening.case_eta`), so the twist is within
+eta / (1 - eta) of the representative's in the energy norm, and each cup's
+wrench within the bounds of :func:`_cup_errors`. The limits are then
+evaluated with every coefficient moved to its most favourable value: an
+upper bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vacfix._jit import jit
+from vacfix.models.limits import INF, cone_exit, linear_exit
+from vacfix.models.linalg import inverse_spd, norm
+from vacfix.models.softening import case_eta, cups_eta, lever_range, soft_solve, softening
+
+LIMITS: tuple[str, ...] = ("", "pull-off", "peel", "slide", "twist", "moves", "tilts")
+"""Names of the limit codes the core returns (0: none within reach)."""
+
+PULL, PEEL, SLIDE, TWIST, MOVES, TILTS = 1, 2, 3, 4, 5, 6
+
+SCRATCH = 128
+"""Length of the judge's work space."""
+
+
+@jit
+def _cup_exit(
+    w0: NDArray[np.float64], w1: NDArray[np.float64], e0: NDArray[np.float64], e1: NDArray[np.float64], prm: NDArray[np.float64]
+) -> tuple[float, int]:
+    """Exit press of the three cup limits and which one, for one cup and one load case.
+
+    Args:
+        w0, w1: (6,) scaled local wrench at zero press and per newton.
+        e0, e1: (4,) error bounds on the groups (T, N, M, tau) of w0 and w1.
+        prm: the core's parameter vector (see ComplianceParams.vector).
+    """
+    v, mu, r, rho, ell = prm[0], prm[1], prm[2], prm[3], prm[4]
+    n0 = w0[2] + e0[1] + v  # most favourable ring load N + f_max at zero press
+    n1 = w1[2] + e1[1]
+    best = linear_exit(-n0, -n1)
+    code = 1
+    s = rho / ell
+    t = cone_exit(w0[3], w0[4], w1[3], w1[4], s * n0 + e0[2], s * n1 + e1[2])
+    if t < best - 1e-9 * (1.0 + abs(t)):  # a peel that coincides with the pull-off is the pull-off
+        best, code = t, 2
+    q = ell / r
+    for sign in (1.0, -1.0):
+        c0 = mu * n0 + e0[0] + q * e0[3] - sign * q * w0[5]
+        c1 = mu * n1 + e1[0] + q * e1[3] - sign * q * w1[5]
+        t = cone_exit(w0[0], w0[1], w1[0], w1[1], c0, c1)
+        if t < best:
+            best = t
+            if math.isfinite(t):
+                tx, ty = w0[0] + t * w1[0], w0[1] + t * w1[1]
+                code = 3 if math.sqrt(tx * tx + ty * ty) >= q * abs(w0[5] + t * w1[5]) else 4
+            else:
+                code = 3
+    return best, code
+
+
+@jit
+def _cup_errors(wv: NDArray[np.float64], d: float, th: float, geo_row: NDArray[np.float64], grow: float,
+                prm: NDArray[np.float64], e: NDArray[np.float64]) -> None:
+    """Error bounds e = (T, N, M, tau) on a group member's cup wrench around the representative's wv.
+
+    d is the energy-norm error of the twist, th the representative's rotation (rad).
+    """
+    ell, k_t, k_n, k_b, k_tau = prm[4], prm[7], prm[8], prm[9], prm[10]
+    dr, alpha = geo_row[0], geo_row[1]
+    # the representative cup's local displacement, from its wrench: G u = -D^-1 w
+    disp = math.sqrt((wv[0] / k_t) ** 2 + (wv[1] / k_t) ** 2 + (wv[2] / k_n) ** 2)
+    bt = alpha * (disp + dr * th) + dr * th  # change of the cup's displacement (mm)
+    br = alpha * th  # change of its rotation (rad)
+    e[0] = math.sqrt(k_t) * grow * d + k_t * bt
+    e[1] = math.sqrt(k_n) * grow * d + k_n * bt
+    e[2] = (math.sqrt(k_b) * grow * d + k_b * br) / ell
+    e[3] = (math.sqrt(k_tau) * grow * d + k_tau * br) / ell
+
+
+@jit
+def _cup_wrench(h: NDArray[np.float64], m: int, u: NDArray[np.float64], a: NDArray[np.float64]) -> None:
+    """a = -h[m] u: the cup's scaled local wrench on the part."""
+    for i in range(6):
+        t = 0.0
+        for k in range(6):
+            t -= h[m, i, k] * u[k]
+        a[i] = t
+
+
+@jit
+def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.float64],
+               w0: NDArray[np.float64], w1: NDArray[np.float64], prm: NDArray[np.float64], bnd: NDArray[np.float64],
+               scratch: NDArray[np.float64]) -> tuple[float, int, int]:
+    """(exit press, limit code, cup) of one load case, its twists in scratch[0:12] and the cups' wrenches
+    in scratch[12:24] (the last cup's). bnd = (eta, c_rot, c_trans, sigma, energy growth) from judge_cases."""
+    tol_mm, tol_rad, ell = prm[5], prm[6], prm[4]
+    eta, c_rot, c_trans, sig = bnd[0], bnd[1], bnd[2], bnd[3]
+    bounding = bnd[4] > 1.0
+    u0, u1, a0, a1 = scratch[0:6], scratch[6:12], scratch[12:18], scratch[18:24]
+    e0, e1 = scratch[24:28], scratch[28:32]
+    minv = scratch[100:103]
+    amp = eta / (1.0 - eta)
+    grow = math.sqrt(bnd[4])
+    d0 = amp * math.sqrt(max(soft_solve(kinv, sig, minv, w0, u0), 0.0))  # energy-norm errors of the twists
+    d1 = amp * math.sqrt(max(soft_solve(kinv, sig, minv, w1, u1), 0.0))
+    best, code, cup = INF, 0, -1
+    dl = norm(u1, 0, 3) - math.sqrt(c_trans) * d1
+    if dl > 0.0:
+        best, code = tol_mm / dl, MOVES
+    rl = norm(u1, 3, 6) / ell - math.sqrt(c_rot) * d1
+    if rl > 0.0 and tol_rad / rl < best:
+        best, code = tol_rad / rl, TILTS
+    th0 = norm(u0, 3, 6) / ell
+    th1 = norm(u1, 3, 6) / ell
+    for j in range(sel.shape[0]):
+        m = sel[j]
+        _cup_wrench(h, m, u0, a0)
+        _cup_wrench(h, m, u1, a1)
+        if bounding:
+            _cup_errors(a0, d0, th0, geo[m], grow, prm, e0)
+            _cup_errors(a1, d1, th1, geo[m], grow, prm, e1)
+        t, c = _cup_exit(a0, a1, e0, e1, prm)
+        if t < best:
+            best, code, cup = t, c, j
+    return best, code, cup
+
+
+@jit
+def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.float64],
+                w0: NDArray[np.float64], w1: NDArray[np.float64], order: NDArray[np.int64], prm: NDArray[np.float64],
+                bar: float, out: NDArray[np.float64], record: bool, u_out: NDArray[np.float64], w_out: NDArray[np.float64],
+                scratch: NDArray[np.float64]) -> float:
+    """First-limit press of each load case; the worst of them.
+
+    The stiffness is the cups' elastic K (its inverse is ``kinv``) softened by
+    gravity's geometric stiffness: the weight W = -w0_z, acting at the COM a
+    height h above the contacts, turns the part further as it tilts, a moment
+    W h theta about the horizontal axes (h: the mean of the cups' levers, COM
+    z minus contact z). The part's twist is (K - W h E)^-1 w, E = 1 on the
+    rotations about x and y: still affine in the press. A part whose K - W h E
+    is not positive definite tips over under its own weight (press 0, 'tilts').
+
+    Exact when every cup's ``geo`` row has zero sizes and equal levers; otherwise an upper bound over
+    the group of configurations it stands for (see the module's **Groups**).
+
+    Args:
+        kinv: (6, 6) inverse of the (scaled) elastic stiffness of the representative configuration.
+        h: (M, 6, 6) wrench maps; cup j uses h[sel[j]].
+        sel: (n,) rows of h and geo that are the cups.
+        geo: (M, 5) the group sizes and levers (see the module's **Groups**).
+        w0, w1: (L, 6) scaled load wrenches.
+        order: load cases in the order to try (the most constraining first).
+        prm: the core's parameter vector (ComplianceParams.vector()).
+        bar: stop early once the worst is below this (-inf: never).
+        out: (L, 3) receives per load case [exit press, limit code, cup index]
+            (rows after an early stop are not written).
+        record: also write the twists and cup wrenches (for the report).
+        u_out: (L, 2, 6) receives the scaled twist at zero press and per newton.
+        w_out: (L, n, 2, 6) receives each cup's scaled local wrench likewise.
+        scratch: (128,) work space (no allocation in the inner loop).
+
+    Returns:
+        The smallest exit press over the load cases evaluated.
+    """
+    ell = prm[4]
+    eta_c = cups_eta(kinv, sel, geo, prm)
+    lev_c, lev_d = lever_range(sel, geo)
+    bounding = eta_c > 0.0 or lev_d > 0.0
+    keff = scratch[64:100].reshape((6, 6))
+    minv = scratch[100:103]
+    bnd = scratch[110:115]
+    for i in range(24, 32):
+        scratch[i] = 0.0  # the cups' error bounds: zero when exact
+    worst = INF
+    for oi in range(order.shape[0]):
+        case = order[oi]
+        weight = -w0[case, 2]
+        sig_c, sig_d = weight * lev_c / (ell * ell), abs(weight) * lev_d / (ell * ell)
+        best, code, cup = INF, 0, -1
+        if not softening(kinv, sig_c, minv):
+            if not bounding:
+                best, code = 0.0, TILTS  # it tips over under its own weight
+        else:
+            bnd[0], bnd[1], bnd[2], bnd[3], bnd[4] = 0.0, 0.0, 0.0, sig_c, 1.0
+            if bounding:
+                bnd[0], bnd[1], bnd[2] = case_eta(kinv, eta_c, sig_c, sig_d, minv, keff, prm)
+                # a member's elastic energy: at most (1 + eta + sigma_max c) times the softened one
+                bnd[4] = 1.0 + bnd[0] + max(sig_c + sig_d, 0.0) * bnd[1] * ell * ell
+            if bnd[0] < 0.5:
+                best, code, cup = _case_exit(kinv, h, sel, geo, w0[case], w1[case], prm, bnd=bnd, scratch=scratch)
+                if record:
+                    _record(h, sel, scratch, u_out[case], w_out[case])
+        out[case, 0] = best
+        out[case, 1] = code
+        out[case, 2] = cup
+        if best < worst:
+            worst = best
+            if worst < bar:
+                return worst
+    return worst
+
+
+@jit
+def _record(h: NDArray[np.float64], sel: NDArray[np.int64], scratch: NDArray[np.float64], u_out: NDArray[np.float64],
+            w_out: NDArray[np.float64]) -> None:
+    """Copy one case's twists (scratch[0:12]) and every cup's wrench into the report's arrays."""
+    for i in range(6):
+        u_out[0, i] = scratch[i]
+        u_out[1, i] = scratch[6 + i]
+    for j in range(sel.shape[0]):
+        _cup_wrench(h, sel[j], scratch[0:6], w_out[j, 0])
+        _cup_wrench(h, sel[j], scratch[6:12], w_out[j, 1])
+
+
+@jit
+def assemble_inverse(
+    k: NDArray[np.float64], sel: NDArray[np.int64], kinv: NDArray[np.float64], ksum: NDArray[np.float64], work: NDArray[np.float64]
+) -> bool:
+    """kinv = (sum_j k[sel[j]])^-1; False if the sum is not positive definite."""
+    for i in range(6):
+        for j in range(6):
+            s = 0.0
+            for c in range(sel.shape[0]):
+                s += k[sel[c], i, j]
+            ksum[i, j] = s
+    return inverse_spd(ksum, kinv, work) > 0.0
+
+
+@jit
+def evaluate_configuration(
+    k: NDArray[np.float64],
+    h: NDArray[np.float64],
+    geo: NDArray[np.float64],
+    sel: NDArray[np.int64],
+    w0: NDArray[np.float64],
+    w1: NDArray[np.float64],
+    order: NDArray[np.int64],
+    prm: NDArray[np.float64],
+    bar: float,
+    out: NDArray[np.float64],
+    record: bool,
+    u_out: NDArray[np.float64],
+    w_out: NDArray[np.float64],
+) -> float:
+    """The exact judge of one configuration (candidate rows ``sel``; ``geo`` from exact_geo): worst exit press."""
+    kinv = np.empty((6, 6))
+    ksum = np.empty((6, 6))
+    work = np.zeros((6, 6))
+    if not assemble_inverse(k, sel, kinv, ksum, work):
+        for i in range(out.shape[0]):
+            out[i, 0] = 0.0
+            out[i, 1] = 0
+            out[i, 2] = -1
+        return 0.0
+    return judge_cases(kinv, h, sel, geo, w0, w1, order, prm, bar=bar, out=out, record=record, u_out=u_out, w_out=w_out,
+                       scratch=np.empty(SCRATCH))
