@@ -178,18 +178,19 @@ def search_robust(space: SearchSpace, kind: str, vloads: VertexLoads, params: Co
     if warm and c > 1.5 * warm:
         for offset in LATTICE_OFFSETS[:lattices]:
             sub = _lattice(space.points, warm, offset)
-            small = SearchSpace(space.points[sub], space.normals[sub], space.cells[sub], space.com, space.radius, space.hull_rule,
-                                space.spacing, space.footprint, space.stroke, **_extra(space))
+            small = SearchSpace(space.points[sub], space.normals[sub], space.cells[sub], space.com, space.radius,
+                                hull_rule=space.hull_rule, spacing=space.spacing, footprint=space.footprint, stroke=space.stroke,
+                                **_extra(space))
             pre = _generate(small, kind, vloads, params, f_max, n, _Rounds(work=state.work.copy()),
-                            t0 + 0.25 * time_limit_s if time_limit_s > 0 else math.inf, None, seed, max_rounds, per_screw, group,
-                            max_expansions)
+                            t0 + 0.25 * time_limit_s if time_limit_s > 0 else math.inf, progress=None, seed=seed,
+                            max_rounds=max_rounds, per_screw=per_screw, group=group, max_expansions=max_expansions)
             state.work = pre.work
             state.times.extend(pre.times)
             for k, v in pre.counts.items():
                 state.counts[k] = state.counts.get(k, 0) + v
     warm_rounds = len(state.times)
-    state = _generate(space, kind, vloads, params, f_max, n, state, deadline, progress, seed, max_rounds, per_screw, group, max_expansions,
-                      decided_below)
+    state = _generate(space, kind, vloads, params, f_max, n, state, deadline, progress=progress, seed=seed, max_rounds=max_rounds,
+                      per_screw=per_screw, group=group, max_expansions=max_expansions, decided_below=decided_below)
     last, best = state.last, state.best
     if last is None:
         out = SearchOutcome(n, None, -math.inf, -math.inf, math.inf, False, time.perf_counter() - t0, {})

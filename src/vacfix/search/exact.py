@@ -34,7 +34,8 @@ from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.search import kernels
 from vacfix.search.constraints import DISKS, OFFSETS
-from vacfix.search.tree import Tree, build_tree
+from vacfix.search.groups import compliance_groups, lattice, medoids, node_min, pairs
+from vacfix.search.tree import build_tree
 
 Progress = Callable[[str], None]
 
@@ -120,7 +121,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
     tree = build_tree(pts, cells)
     c = pts.shape[0]
     loads = judge.loads
-    rep = _medoids(tree, pts)
+    rep = medoids(tree, pts)
     if judge.kind == "compliance":
         assert judge.compliance is not None
         kp = judge.compliance
@@ -128,7 +129,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         k, h = candidate_matrices(pts, nrm, space.com, kp)
         mat, wmap = k[tree.order], h[tree.order]
         node_mat, node_wmap = k[rep], h[rep]
-        node_geo = _compliance_groups(tree, pts, nrm, rep, kp, space.com)
+        node_geo = compliance_groups(tree, pts, nrm, rep, kp, space.com)
         geo0 = exact_geo(pts[tree.order], space.com)
         w0, w1 = scale_loads(loads.w0, kp.ell), scale_loads(loads.w1, kp.ell)
         k_trans = max(kp.k_normal, kp.k_tangential)
@@ -145,7 +146,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         node_wmap = cols[rep][:, :, None]
         node_geo = np.zeros((tree.n_nodes, 3))
         geo0 = np.zeros((c, GEO))
-        node_of, member = _pairs(tree)
+        node_of, member = pairs(tree)
         np.maximum.at(node_geo[:, 0], node_of, np.linalg.norm(cols[member] - cols[rep[node_of]], axis=1))
         w0, w1 = -loads.w0, -loads.w1
         k_trans = k_rot = 0.0
@@ -159,7 +160,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         pts=pts[tree.order], cand_cell=(space.cells[subset][tree.order] if cells is not None else np.zeros(c, dtype=np.int64)),
         orig=subset[tree.order],
         mat=mat, wmap=wmap, geo0=geo0, node_mat=node_mat, node_wmap=node_wmap, node_geo=node_geo,
-        node_nz_min=_node_min(tree, nrm[:, 2]),
+        node_nz_min=node_min(tree, nrm[:, 2]),
         w0=np.ascontiguousarray(w0), w1=np.ascontiguousarray(w1), w0_raw=np.ascontiguousarray(loads.w0),
         w1_raw=np.ascontiguousarray(loads.w1),
         arm=np.asarray(loads.arm, dtype=np.float64),
@@ -175,84 +176,6 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         dummy4=np.zeros((1, 1, 1, 1)),
     )
     return problem, tree.order
-
-
-def _pairs(tree: Tree) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Every (node, member) pair, members as candidate indices: (P,) node ids and (P,) members."""
-    sizes = tree.hi - tree.lo
-    node = np.repeat(np.arange(tree.n_nodes), sizes)
-    pos = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes) + np.repeat(tree.lo, sizes)
-    return node, tree.order[pos]
-
-
-def _medoids(tree: Tree, pts: NDArray[np.float64]) -> NDArray[np.int64]:
-    """(M,) for each node, the member nearest to the centre of its box (index into pts; ties by tree order)."""
-    node, member = _pairs(tree)
-    centre = 0.5 * (tree.box[:, :3] + tree.box[:, 3:])
-    d = np.linalg.norm(pts[member] - centre[node], axis=1)
-    first = np.lexsort((np.arange(node.size), d, node))
-    starts = np.searchsorted(node[first], np.arange(tree.n_nodes))
-    return np.asarray(member[first][starts], dtype=np.int64)
-
-
-def _compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep: NDArray[np.int64],
-                       kp: ComplianceParams, com: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M, 5) per node: (dr, alpha, dq) of its members against its representative and the range of
-    their levers com_z - z (see judge_cases).
-
-    dq is the relative change of a cup's stiffness when its normal turns by the angle between a
-    member's and the representative's normals: with the stiffness isotropic in the tangent plane it
-    depends on that angle only, through the 2 x 2 block of the plane holding both normals.
-    """
-    node, member = _pairs(tree)
-    m = rep[node]
-    dr = np.linalg.norm(pts[member] - pts[m], axis=1)
-    n0 = nrm[m] / np.linalg.norm(nrm[m], axis=1, keepdims=True)
-    ni = nrm[member] / np.linalg.norm(nrm[member], axis=1, keepdims=True)
-    ang = np.arccos(np.clip(np.einsum("ij,ij->i", ni, n0), -1.0, 1.0))
-    c, s_ = np.cos(ang), np.sin(ang)
-    dq = np.zeros(node.size)
-    for a, b in ((kp.k_tangential, kp.k_normal), (kp.k_bending, kp.k_torsion)):
-        # diag(a, b) turned by the angle, minus diag(a, b), scaled by diag(a, b)^-1/2 on both sides
-        m11 = (a * c * c + b * s_ * s_ - a) / a
-        m22 = (a * s_ * s_ + b * c * c - b) / b
-        m12 = (a - b) * c * s_ / np.sqrt(a * b)
-        tr, det = m11 + m22, m11 * m22 - m12 * m12
-        disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
-        dq = np.maximum(dq, np.maximum(np.abs(tr / 2 + disc), np.abs(tr / 2 - disc)))
-    geo = np.zeros((tree.n_nodes, GEO))
-    np.maximum.at(geo[:, 0], node, dr)
-    np.maximum.at(geo[:, 1], node, 2 * np.sin(ang / 2))
-    np.maximum.at(geo[:, 2], node, dq)
-    lever = com[2] - pts[member, 2]
-    geo[:, 3] = np.inf
-    geo[:, 4] = -np.inf
-    np.minimum.at(geo[:, 3], node, lever)
-    np.maximum.at(geo[:, 4], node, lever)
-    return geo
-
-
-def _node_min(tree: Tree, values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M,) the smallest member value of each node."""
-    node, member = _pairs(tree)
-    out = np.full(tree.n_nodes, np.inf)
-    np.minimum.at(out, node, values[member])
-    return out
-
-
-def _lattice(points: NDArray[np.float64], target: int) -> NDArray[np.int64]:
-    """A coarse, deterministic subsample: the first candidate in each square bin, about target of them."""
-    xy = points[:, :2]
-    ext = np.maximum(np.ptp(xy, axis=0), 1e-9)
-    side = max(float(np.sqrt(ext[0] * ext[1] / max(target, 1))), 1e-6)
-    for _ in range(30):
-        b = np.floor((xy - xy.min(axis=0)) / side).astype(np.int64)
-        key = b[:, 0] * (int(b[:, 1].max()) + 1) + b[:, 1]
-        _, first = np.unique(key, return_index=True)
-        if first.size <= 1.3 * target:
-            return np.sort(first).astype(np.int64)
-        side *= 1.15
-    return np.sort(first).astype(np.int64)
 
 
 class Deadline:
@@ -401,7 +324,7 @@ def _enumerate_lattice(space: SearchSpace, n: int, problem: kernels.Problem, sta
     Where every configuration's bound is 'never fails' (a flat part under light screws), best-first
     order expands the largest node tuples first and can reach no leaf for a long time; a few thousand
     spread-out configurations give it a bar to prune against."""
-    small = _lattice(space.points, SEED_ENUMERATED[n])
+    small = lattice(space.points, SEED_ENUMERATED[n])
     pos = _positions(order)[small]
     for combo in combinations(range(small.size), n):
         kernels.consider(problem, state, pos[list(combo)])
@@ -411,7 +334,7 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
           deadline: Deadline) -> None:
     """A first incumbent: the exact optimum over a coarse lattice, then local moves."""
     c = space.points.shape[0]
-    sub = _lattice(space.points, 120 if n <= 3 else 40)
+    sub = lattice(space.points, 120 if n <= 3 else 40)
     if sub.size >= n and sub.size < c:
         sub_problem, _ = _problem(space, judge, n, sub)
         sub_state = kernels.make_state(judge.loads.n_cases, 1 << 16)

@@ -1,0 +1,293 @@
+"""Bounds over a node tuple of the exact search: what any configuration in it can reach.
+
+For a tuple of tree nodes (see :mod:`vacfix.search.kernels`),
+
+* :func:`tuple_feasible` rules it out when no configuration in it can be
+  admissible (cells, distances, magnetic bases, the stroke's z-spread);
+* :func:`margin_bound` bounds the COM margin by support functions of the
+  nodes' boxes in 16 directions;
+* :func:`bound` bounds the worst press: the tipping certificate
+  (:func:`tipping`, with the cups' bending moments capped by
+  :func:`vacfix.models.compliance.moment_caps` where it can), the judge run
+  on the nodes' representative matrices with every coefficient widened by
+  the nodes' deviation bounds (the judge's own code), and for two-module
+  fixtures :func:`energy_bound`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vacfix._jit import jit
+from vacfix.models.compliance import judge_cases, moment_caps
+from vacfix.models.linalg import inverse_spd
+from vacfix.models.point_core import point_cases
+from vacfix.search.heap import State
+from vacfix.search.problem import CELLS, COMPLIANCE, DISTANCE, Problem
+
+
+@jit
+def tuple_feasible(p: Problem, nodes: NDArray[np.int64]) -> bool:
+    """False when no configuration in the tuple can be admissible (repeated nodes, spacing, bases, stroke)."""
+    n = p.n
+    zmax_lo, zmin_hi = -math.inf, math.inf
+    for a in range(n):
+        na = nodes[a]
+        zmax_lo = max(zmax_lo, p.box[na, 2])
+        zmin_hi = min(zmin_hi, p.box[na, 5])
+        if a > 0 and nodes[a] == nodes[a - 1]:
+            mult = 2
+            while a - mult >= 0 and nodes[a - mult] == na:
+                mult += 1
+            if p.hi[na] - p.lo[na] < mult:
+                return False  # a node repeated m times needs m distinct members
+        for b in range(a + 1, n):
+            nb = nodes[b]
+            if p.spacing == CELLS:
+                if p.cell[na] >= 0 and p.cell[na] == p.cell[nb]:
+                    return False
+            elif p.spacing == DISTANCE:
+                # the farthest two points of the boxes must be far enough apart
+                dx = max(p.box[na, 3] - p.box[nb, 0], p.box[nb, 3] - p.box[na, 0])
+                dy = max(p.box[na, 4] - p.box[nb, 1], p.box[nb, 4] - p.box[na, 1])
+                if dx * dx + dy * dy < p.footprint * p.footprint - 1e-9:
+                    return False
+            if p.base_side > 0.0:
+                # every pair of members has overlapping bases when even the farthest ones do
+                fx = max(p.box[na, 3] - p.box[nb, 0], p.box[nb, 3] - p.box[na, 0])
+                fy = max(p.box[na, 4] - p.box[nb, 1], p.box[nb, 4] - p.box[na, 1])
+                if fx < p.base_side - 1e-9 and fy < p.base_side - 1e-9:
+                    return False
+    return zmax_lo - zmin_hi <= p.stroke
+
+
+@jit
+def margin_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
+    """An upper bound on the margin of every configuration in the tuple (support functions)."""
+    best = math.inf
+    cx, cy = p.com[0], p.com[1]
+    for k in range(p.dirs.shape[0]):
+        dx, dy = p.dirs[k, 0], p.dirs[k, 1]
+        h = -math.inf
+        for a in range(p.n):
+            b = p.box[nodes[a]]
+            hx = dx * (b[3] if dx > 0.0 else b[0])
+            hy = dy * (b[4] if dy > 0.0 else b[1])
+            h = max(h, hx + hy)
+        best = min(best, h - (dx * cx + dy * cy))
+    return p.radius + best
+
+
+@jit
+def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
+    """Two modules: the press cannot exceed what keeps the tilt about their line within tolerance.
+
+    For any test twist v, the press compliance at the screw c_s = W1^T K^-1 W1 is
+    at least (W1 . v)^2 / v^T K v (Cauchy-Schwarz in K's inner product). With v
+    the rotation about the line through the two nodes' centres, v^T K v is at most
+    sum_j (k_trans rho_j^2 + k_rot) (rho_j: the node's half diagonal), and
+    W1 . v is the press's moment about that line. The judge's move and tilt
+    limits keep c_s f <= move_tol + |s - c| tilt_tol, which bounds f.
+    """
+    a, b = nodes[0], nodes[1]
+    oa = np.empty(3)
+    ob = np.empty(3)
+    ra = 0.0
+    rb = 0.0
+    for i in range(3):
+        oa[i] = 0.5 * (p.box[a, i] + p.box[a, i + 3])
+        ob[i] = 0.5 * (p.box[b, i] + p.box[b, i + 3])
+        ra += (p.box[a, i + 3] - p.box[a, i]) ** 2
+        rb += (p.box[b, i + 3] - p.box[b, i]) ** 2
+    e = ob - oa
+    ln = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    if ln <= 1e-9:
+        return math.inf
+    e /= ln
+    vkv = p.k_trans * 0.25 * (ra + rb) + 2.0 * p.k_rot
+    tol_mm, tol_rad = p.prm[5], p.prm[6]
+    c = p.com
+    best = math.inf
+    for case in range(p.w1_raw.shape[0]):
+        f = p.w1_raw[case]
+        # moment of the press about the line: e . (w1_moment + (c - oa) x a)
+        mx = f[3] + (c[1] - oa[1]) * f[2] - (c[2] - oa[2]) * f[1]
+        my = f[4] + (c[2] - oa[2]) * f[0] - (c[0] - oa[0]) * f[2]
+        mz = f[5] + (c[0] - oa[0]) * f[1] - (c[1] - oa[1]) * f[0]
+        m = e[0] * mx + e[1] * my + e[2] * mz
+        if m * m > 0.0:
+            t = (tol_mm + p.arm[case] * tol_rad) * vkv / (m * m)
+            best = min(best, t)
+    return best
+
+
+@jit
+def node_boxes(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
+    """The nodes' boxes into s.xy[:n] and their smallest normal z into s.vec[32:32 + n] (for tipping)."""
+    for a in range(p.n):
+        for i in range(6):
+            s.xy[a, i] = p.box[nodes[a], i]
+        s.vec[32 + a] = p.node_nz_min[nodes[a]]
+
+
+@jit
+def _clearance(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], compliant: bool) -> tuple[bool, float, float, float, float]:
+    """(ok, q, oz, xz, smax) of :func:`tipping`: how far every cup must be from the line (q, mm), the boxes'
+    mid-height and half z-extent, and the sine of the largest tilt; not ok when the normals are too steep
+    for the certificate."""
+    n = p.n
+    mu, r, rho = p.prm[1], p.prm[2], p.prm[3]
+    zlo, zhi, cmin = math.inf, -math.inf, 1.0
+    for a in range(n):
+        zlo = min(zlo, boxes[a, 2])
+        zhi = max(zhi, boxes[a, 5])
+        cmin = min(cmin, nz[a])
+    oz = 0.5 * (zlo + zhi)
+    xz = 0.5 * (zhi - zlo)
+    smax = math.sqrt(max(0.0, 1.0 - cmin * cmin))
+    den = cmin - mu * smax
+    if den <= 0.0:
+        return False, 0.0, oz, xz, smax
+    if not compliant:
+        # gravity's geometric moment on the part's rotation theta, at most W h |theta|, and while it holds
+        # |theta| <= kappa (N_j + f_max) at every cup (its bending and torsion within their limits):
+        # a share W h kappa / n of it is one more bending arm per cup
+        k_b, k_tau = p.prm[9], p.prm[10]
+        kappa = math.sqrt((r / (2.0 * k_b)) ** 2 + (r * mu / k_tau) ** 2)
+        weight = 0.0
+        for case in range(p.w0_raw.shape[0]):
+            weight = max(weight, -p.w0_raw[case, 2])
+        rho = rho + weight * max(p.com[2] - zlo, 0.0) * kappa / n
+    q = ((0.0 if compliant else rho) + xz * smax + mu * (xz + r * smax)) / den
+    return True, q, oz, xz, smax
+
+
+@jit
+def _beyond(boxes: NDArray[np.float64], a: int, b: int, line: tuple[float, float, float, float], side: float) -> bool:
+    """Whether every node's centre but a's and b's lies strictly on the given side of the line (ax, ay, ex, ey)."""
+    ax, ay, ex, ey = line
+    for c in range(boxes.shape[0]):
+        if c != a and c != b:
+            cx = 0.5 * (boxes[c, 0] + boxes[c, 3])
+            cy = 0.5 * (boxes[c, 1] + boxes[c, 4])
+            if side * (ex * (cy - ay) - ey * (cx - ax)) <= 0.0:
+                return False
+    return True
+
+
+@jit
+def _extent(boxes: NDArray[np.float64], line: tuple[float, float, float, float], side: float) -> tuple[float, float]:
+    """(lowest, highest): the smallest signed distance g of a box from the line, and the sum of each box's largest."""
+    ax, ay, ex, ey = line
+    lowest = math.inf
+    highest = 0.0
+    for c in range(boxes.shape[0]):
+        bx = boxes[c]
+        # g is linear, so its extremes over the box are at the corners
+        gx0 = side * (-ey) * (bx[0] - ax)
+        gx1 = side * (-ey) * (bx[3] - ax)
+        gy0 = side * ex * (bx[1] - ay)
+        gy1 = side * ex * (bx[4] - ay)
+        lowest = min(lowest, min(gx0, gx1) + min(gy0, gy1))
+        highest += max(gx0, gx1) + max(gy0, gy1)
+    return lowest, highest
+
+
+@jit
+def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], caps: NDArray[np.float64], compliant: bool,
+            bar: float) -> float:
+    """The press at which the part must tip off an edge of the support, for any force distribution.
+
+    A virtual-work certificate (a feasible point of the LP's dual): take the
+    test twist v = a rotation about a horizontal line l just outside two of
+    the nodes, with every cup on its rising side at least q away. For any
+    cup wrenches within the cup-level limits (N >= -f_max,
+    |T| + |tau| / r <= mu (N + f_max), |M| <= (r / 2)(N + f_max)), each cup's
+    virtual work is at least -f_max times its normal rise once q covers the
+    cup's own bending and friction; equilibrium then needs
+    W(f) . v <= f_max sum_j rise_j. With W(f) . v = W0 . v + f W1 . v, a press
+    whose moment about l lifts the cups bounds f. It holds for the judge (its
+    holding state is such a distribution) and for the LP bound alike.
+
+    With ``compliant``, the cups' bending moments are instead capped by what
+    compliant balloons can carry while the part holds (``caps`` per load
+    case, see models.compliance.moment_caps): q then covers only friction,
+    and the moments add their capped work. That is the judge's own physics,
+    and much tighter: with near-vertical normals it is the compliance
+    model's pull-off press up to the caps.
+    """
+    n = p.n
+    v = p.prm[0]
+    ok, q, oz, xz, smax = _clearance(p, boxes, nz, compliant)
+    if not ok:
+        return math.inf
+    best = math.inf
+    for a in range(n):
+        for b in range(a + 1, n):
+            ax = 0.5 * (boxes[a, 0] + boxes[a, 3])
+            ay = 0.5 * (boxes[a, 1] + boxes[a, 4])
+            ex = 0.5 * (boxes[b, 0] + boxes[b, 3]) - ax
+            ey = 0.5 * (boxes[b, 1] + boxes[b, 4]) - ay
+            ln = math.hypot(ex, ey)
+            if ln < 1e-9:
+                continue
+            ex /= ln
+            ey /= ln
+            line = (ax, ay, ex, ey)
+            for side in (1.0, -1.0):
+                # g(x) = side (e_x (x_y - a_y) - e_y (x_x - a_x)): signed distance from the line through a, b
+                if n >= 3 and not _beyond(boxes, a, b, line, side):
+                    continue
+                lowest, highest = _extent(boxes, line, side)
+                shift = q - lowest  # the line moves out until every cup is q away
+                rise = highest + n * (shift + xz * smax)
+                ux, uy = side * ex, side * ey  # rotation axis, oriented so the cups' side rises
+                gc = side * (ex * (p.com[1] - ay) - ey * (p.com[0] - ax)) + shift
+                hz = p.com[2] - oz
+                for case in range(p.w1_raw.shape[0]):
+                    w0 = p.w0_raw[case]
+                    w1 = p.w1_raw[case]
+                    work0 = w0[0] * hz * uy - w0[1] * hz * ux + w0[2] * gc + w0[3] * ux + w0[4] * uy
+                    work1 = w1[0] * hz * uy - w1[1] * hz * ux + w1[2] * gc + w1[3] * ux + w1[4] * uy
+                    num = v * rise - work0 + (n * caps[case] if compliant else 0.0)
+                    if num < 0.0:
+                        return 0.0
+                    if work1 > 0.0:
+                        best = min(best, num / work1)
+                        if best < bar:
+                            return best
+    return best
+
+
+@jit
+def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
+    """An upper bound on the worst press of every configuration in the tuple."""
+    n = p.n
+    sel = nodes[:n]
+    if p.judge == COMPLIANCE:
+        node_boxes(p, s, nodes)
+        ub = tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
+        if ub < bar:
+            return ub
+        kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
+        for i in range(6):
+            for j in range(i + 1):
+                t = 0.0
+                for c in range(n):
+                    t += p.node_mat[sel[c], i, j]
+                ksum[i, j] = t
+        if inverse_spd(ksum, kinv, work) > 0.0:
+            if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps, s.vec):
+                node_boxes(p, s, nodes)
+                ub = min(ub, tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, True, bar))
+                if ub < bar:
+                    return ub
+            ub = min(ub, judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out,
+                                     record=False, u_out=p.dummy3, w_out=p.dummy4, scratch=s.vec))
+        if n == 2:
+            ub = min(ub, energy_bound(p, nodes))
+        return ub
+    return point_cases(p.node_cols, sel, p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False, f_out=p.dummy3)

@@ -1,0 +1,149 @@
+"""The exact search's mutable state: a binary max-heap of node tuples, the incumbent and scratch.
+
+The heap is ordered on (press bound, then the tie order of
+:attr:`State.heap_key`); the kernels of :mod:`vacfix.search.kernels` push
+and pop it, :func:`make_state` and :func:`grow` allocate it from Python.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vacfix._jit import jit
+from vacfix.models.compliance import SCRATCH
+
+# ist fields
+SIZE, BOUNDED, PRUNED, LEAVES, CONFIGS, EVALUATED, FOUND, UPDATES, POPPED = range(9)
+N_IST = 9
+
+
+class State(NamedTuple):
+    """Everything the kernels update."""
+
+    heap_nodes: NDArray[np.int64]
+    """(cap, 4) node tuples."""
+    heap_key: NDArray[np.float64]
+    """(cap, 3) their bounds (press, margin) and the order among equal press bounds: the margin
+    bound where the press bound is finite, minus the tuple's size where it is not (so that with
+    nothing to go on the search dives to small groups, and a first incumbent, instead of widening)."""
+    ist: NDArray[np.int64]
+    """Counters, see the field constants."""
+    inc_pos: NDArray[np.int64]
+    """(4,) tree positions of the incumbent."""
+    inc_ids: NDArray[np.int64]
+    """(4,) its sorted original indices."""
+    inc_key: NDArray[np.float64]
+    """(2,) its quantized (worst press, margin)."""
+    order: NDArray[np.int64]
+    """(L,) load cases, most recently decisive first."""
+    out: NDArray[np.float64]
+    """(L, 3) scratch for the judge."""
+    mats: NDArray[np.float64]
+    """(3, 6, 6) scratch matrices."""
+    vec: NDArray[np.float64]
+    """(64,) scratch vector."""
+    xy: NDArray[np.float64]
+    """(4, 6) scratch: contact XY, or one configuration's boxes."""
+    ids: NDArray[np.int64]
+    """(4,) scratch indices."""
+    caps: NDArray[np.float64]
+    """(L,) scratch: bending-moment caps per load case."""
+
+
+# --- the heap (max on (press, margin)) ---
+
+
+@jit
+def _above(k: NDArray[np.float64], a: int, b: int) -> bool:
+    if k[a, 0] != k[b, 0]:
+        return k[a, 0] > k[b, 0]
+    return k[a, 2] > k[b, 2]
+
+
+@jit
+def _swap(s: State, a: int, b: int) -> None:
+    for j in range(4):
+        t = s.heap_nodes[a, j]
+        s.heap_nodes[a, j] = s.heap_nodes[b, j]
+        s.heap_nodes[b, j] = t
+    for j in range(3):
+        x = s.heap_key[a, j]
+        s.heap_key[a, j] = s.heap_key[b, j]
+        s.heap_key[b, j] = x
+
+
+@jit
+def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float) -> None:
+    """Add a tuple (the caller checked the capacity)."""
+    i = s.ist[SIZE]
+    s.ist[SIZE] = i + 1
+    for j in range(4):
+        s.heap_nodes[i, j] = nodes[j]
+    s.heap_key[i, 0] = ub
+    s.heap_key[i, 1] = ubm
+    s.heap_key[i, 2] = ubm if math.isfinite(ub) else -size
+    while i > 0:
+        parent = (i - 1) // 2
+        if not _above(s.heap_key, i, parent):
+            break
+        _swap(s, i, parent)
+        i = parent
+
+
+@jit
+def pop(s: State, nodes: NDArray[np.int64]) -> None:
+    """Move the top tuple into nodes and restore the heap."""
+    for j in range(4):
+        nodes[j] = s.heap_nodes[0, j]
+    last = s.ist[SIZE] - 1
+    s.ist[SIZE] = last
+    if last == 0:
+        return
+    _swap(s, 0, last)
+    i = 0
+    while True:
+        a, b = 2 * i + 1, 2 * i + 2
+        top = i
+        if a < last and _above(s.heap_key, a, top):
+            top = a
+        if b < last and _above(s.heap_key, b, top):
+            top = b
+        if top == i:
+            break
+        _swap(s, i, top)
+        i = top
+
+
+
+
+def make_state(n_cases: int, capacity: int) -> State:
+    """Fresh search state with a heap of the given capacity."""
+    return State(
+        heap_nodes=np.zeros((capacity, 4), dtype=np.int64),
+        heap_key=np.zeros((capacity, 3)),
+        ist=np.zeros(N_IST, dtype=np.int64),
+        inc_pos=np.zeros(4, dtype=np.int64),
+        inc_ids=np.zeros(4, dtype=np.int64),
+        inc_key=np.array([-math.inf, -math.inf]),
+        order=np.arange(n_cases, dtype=np.int64),
+        out=np.zeros((n_cases, 3)),
+        mats=np.zeros((3, 6, 6)),
+        vec=np.zeros(SCRATCH),
+        xy=np.zeros((4, 6)),
+        ids=np.zeros(4, dtype=np.int64),
+        caps=np.zeros(n_cases),
+    )
+
+
+def grow(state: State, capacity: int) -> State:
+    """The same state with a larger heap."""
+    size = int(state.ist[SIZE])
+    nodes = np.zeros((capacity, 4), dtype=np.int64)
+    keys = np.zeros((capacity, 3))
+    nodes[:size] = state.heap_nodes[:size]
+    keys[:size] = state.heap_key[:size]
+    return state._replace(heap_nodes=nodes, heap_key=keys)
