@@ -134,12 +134,13 @@ def node_boxes(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
 
 
 @jit
-def _clearance(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], compliant: bool) -> tuple[bool, float, float, float, float]:
+def _clearance(prm: NDArray[np.float64], w0_raw: NDArray[np.float64], com: NDArray[np.float64], boxes: NDArray[np.float64],
+               nz: NDArray[np.float64], compliant: bool) -> tuple[bool, float, float, float, float]:
     """(ok, q, oz, xz, smax) of :func:`tipping`: how far every cup must be from the line (q, mm), the boxes'
     mid-height and half z-extent, and the sine of the largest tilt; not ok when the normals are too steep
     for the certificate."""
-    n = p.n
-    mu, r, rho = p.prm[1], p.prm[2], p.prm[3]
+    n = boxes.shape[0]
+    mu, r, rho = prm[1], prm[2], prm[3]
     zlo, zhi, cmin = math.inf, -math.inf, 1.0
     for a in range(n):
         zlo = min(zlo, boxes[a, 2])
@@ -155,12 +156,12 @@ def _clearance(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], 
         # gravity's geometric moment on the part's rotation theta, at most W h |theta|, and while it holds
         # |theta| <= kappa (N_j + f_max) at every cup (its bending and torsion within their limits):
         # a share W h kappa / n of it is one more bending arm per cup
-        k_b, k_tau = p.prm[9], p.prm[10]
+        k_b, k_tau = prm[9], prm[10]
         kappa = math.sqrt((r / (2.0 * k_b)) ** 2 + (r * mu / k_tau) ** 2)
         weight = 0.0
-        for case in range(p.w0_raw.shape[0]):
-            weight = max(weight, -p.w0_raw[case, 2])
-        rho = rho + weight * max(p.com[2] - zlo, 0.0) * kappa / n
+        for case in range(w0_raw.shape[0]):
+            weight = max(weight, -w0_raw[case, 2])
+        rho = rho + weight * max(com[2] - zlo, 0.0) * kappa / n
     q = ((0.0 if compliant else rho) + xz * smax + mu * (xz + r * smax)) / den
     return True, q, oz, xz, smax
 
@@ -221,7 +222,7 @@ def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], cap
     """
     n = p.n
     v = p.prm[0]
-    ok, q, oz, xz, smax = _clearance(p, boxes, nz, compliant)
+    ok, q, oz, xz, smax = _clearance(p.prm, p.w0_raw, p.com, boxes, nz, compliant)
     if not ok:
         return math.inf
     best = math.inf
