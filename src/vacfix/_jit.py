@@ -4,12 +4,22 @@ Every compiled function in vacfix is written once, in the subset of Python
 that numba compiles. ``jit`` compiles it (cached on disk, no ``parallel``);
 with ``VACFIX_NO_NUMBA=1`` or without numba the very same function runs as
 plain Python, which is slow but gives identical results.
+
+numba's disk cache checks only the source file of the function it compiled,
+not the files of the functions that one calls: after an edit of
+``search/bounds.py`` alone (a ``git pull`` into an editable install), the
+cached kernels of ``search/kernels.py`` would run the old bounds. So the cache
+is tied to a fingerprint of every vacfix source file (path, size, mtime):
+when it changes, vacfix's cached kernels are removed before anything loads
+them, and compile afresh on first use.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -24,6 +34,47 @@ try:  # pragma: no cover - depends on the environment
 except ImportError:  # pragma: no cover
     _njit = None
     AVAILABLE = False
+
+
+FINGERPRINT = "vacfix-jit-sources.txt"
+"""The file in the package's top ``__pycache__`` holding the sources' fingerprint of the cached kernels."""
+
+
+def sources_fingerprint(root: Path) -> str:
+    """A hash of every .py file's relative path, size and modification time under root."""
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        st = path.stat()
+        h.update(f"{path.relative_to(root).as_posix()}\0{st.st_size}\0{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def refresh_cache(root: Path) -> bool:
+    """Remove vacfix's cached kernels under root if its sources changed since they were cached.
+
+    Returns True when it removed them (or found none to keep). Does nothing where the package
+    folder cannot be written (an install numba caches elsewhere, whose files a reinstall renews).
+    """
+    cache = root / "__pycache__"
+    stamp = cache / FINGERPRINT
+    try:
+        now = sources_fingerprint(root)
+        if stamp.is_file() and stamp.read_text(encoding="utf-8").strip() == now:
+            return False
+        for pattern in ("*.nbi", "*.nbc"):
+            for old in root.rglob(f"__pycache__/{pattern}"):
+                old.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        tmp = stamp.with_name(f"{FINGERPRINT}.{os.getpid()}")
+        tmp.write_text(now + "\n", encoding="utf-8")
+        os.replace(tmp, stamp)
+        return True
+    except OSError:  # read-only install, or a race with another process doing the same: harmless
+        return False
+
+
+if _njit is not None:  # pragma: no cover - depends on the environment
+    refresh_cache(Path(__file__).resolve().parent)
 
 
 def jit(func: F) -> F:
