@@ -32,6 +32,7 @@ from typing import Any
 
 from vacfix.batch.fingerprint import PART_FILE
 from vacfix.errors import OutputError
+from vacfix.io.lock import flock_file
 from vacfix.io.outdir import LOCK_TAG, MARKER, OLD_TAG, TMP_TAG, OutputDir, protected_reason, write_error
 
 STATE = "batch.json"
@@ -200,32 +201,13 @@ class BatchDir:
                 pass
 
     def _lock(self) -> None:
-        import fcntl
-
-        path = self.path / LOCK
-        while True:
-            try:
-                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-            except OSError as exc:
-                raise OutputError(f"cannot lock the output folder '{self.given}' ({exc.strerror}): choose a writable "
-                                  f"{self.flag}") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                pid = os.read(fd, 32).decode(errors="replace").strip()
-                os.close(fd)
-                raise OutputError(f"another vacfix batch{' (process ' + pid + ')' if pid else ''} is writing '{self.given}' "
-                                  f"right now: wait for it to finish, or choose another {self.flag}") from None
-            try:
-                same = os.path.samestat(os.fstat(fd), os.stat(path))
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            os.close(fd)  # the previous holder removed it after we opened it
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        self._lock_fd = fd
+        self._lock_fd = flock_file(
+            self.path / LOCK,
+            cannot=lambda exc: (f"cannot lock the output folder '{self.given}' ({exc.strerror}): choose a writable "
+                                f"{self.flag}"),
+            busy=lambda pid: (f"another vacfix batch{' (process ' + pid + ')' if pid else ''} is writing '{self.given}' "
+                              f"right now: wait for it to finish, or choose another {self.flag}"),
+        )
 
     def _clean_own_temps(self) -> None:
         for name in os.listdir(self.path):

@@ -10,6 +10,7 @@ effort.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from vacfix.errors import OutputError
@@ -28,7 +29,7 @@ def acquire_lock(lock_path: Path, given: Path, parent: Path, flag: str) -> int:
         OutputError: another run holds the lock, or the lock file cannot be created.
     """
     try:
-        import fcntl
+        import fcntl  # noqa: F401  (only whether it exists)
     except ImportError:  # no flock: an exclusive create, best effort
         try:
             fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
@@ -39,21 +40,41 @@ def acquire_lock(lock_path: Path, given: Path, parent: Path, flag: str) -> int:
             raise OutputError(f"cannot lock '{lock_path}': {exc.strerror}: choose a writable {flag}") from None
         os.write(fd, f"{os.getpid()}\n".encode())
         return fd
+    return flock_file(
+        lock_path,
+        cannot=lambda exc: (f"cannot create the output folder in '{parent}': cannot lock it ({exc.strerror}): "
+                            f"choose a writable {flag}"),
+        busy=lambda pid: (f"another vacfix run{' (process ' + pid + ')' if pid else ''} is writing '{given}' "
+                          f"right now: wait for it to finish, or choose another {flag}"),
+    )
+
+
+def flock_file(path: Path, cannot: Callable[[OSError], str], busy: Callable[[str], str]) -> int:
+    """Hold an exclusive ``flock`` on the file at path (created if needed) and write this process's id
+    into it; return its file descriptor.
+
+    If the previous holder removed the file between our open and our lock, the new file is taken
+    instead. ``cannot(exc)`` words the error when the file cannot be opened, ``busy(pid)`` when
+    another process holds it.
+
+    Raises:
+        OutputError: with one of those two messages.
+    """
+    import fcntl
+
     while True:
         try:
-            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise OutputError(f"cannot create the output folder in '{parent}': cannot lock it ({exc.strerror}): "
-                              f"choose a writable {flag}") from None
+            raise OutputError(cannot(exc)) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             pid = os.read(fd, 32).decode(errors="replace").strip()
             os.close(fd)
-            raise OutputError(f"another vacfix run{' (process ' + pid + ')' if pid else ''} is writing '{given}' "
-                              f"right now: wait for it to finish, or choose another {flag}") from None
+            raise OutputError(busy(pid)) from None
         try:
-            same = os.path.samestat(os.fstat(fd), os.stat(lock_path))
+            same = os.path.samestat(os.fstat(fd), os.stat(path))
         except FileNotFoundError:
             same = False
         if same:
