@@ -63,3 +63,14 @@ def casing_record(casing_part):
     from vacfix.candidates import find_candidates
 
     return find_candidates(casing_part)
+
+
+@pytest.fixture(autouse=True)
+def _forget_signals():
+    """A test that signals its own process leaves the signal record of vacfix.io.signals set; the next
+    in-process run (which installs no handlers of its own, e.g. a batch) would then see that old Ctrl-C."""
+    yield
+    from vacfix.io import signals
+
+    signals._received.clear()
+    signals._delivered.clear()
