@@ -102,7 +102,7 @@ def run_case(case: dict[str, Any], draws: int, time_limit: float, robust_limit: 
             row.update(_config_row(c.points, c.normals, a))
         out["nominal"][str(n)] = row
     out["nominal_chosen"] = plan.chosen_n
-    for n in plan.searches:
+    def robust_row(n: int) -> dict[str, Any]:
         rs = search_robust(space, kind, vl, prm, cup.f_max_n, n, robust_limit)
         o = rs.outcome
         row = {"search_s": round(o.time_s, 2), "proven": o.proven, "gap_n": _num(o.gap), **rs.to_dict()}
@@ -110,16 +110,14 @@ def run_case(case: dict[str, Any], draws: int, time_limit: float, robust_limit: 
             pts, nrm = space.points[o.config], space.normals[o.config]
             row.update(_config_row(pts, nrm, assess(pts, nrm)))
             row["key_n"] = _num(o.worst)
-        out["robust"][str(n)] = row
+        return row
+
+    for n in plan.searches:
+        out["robust"][str(n)] = robust_row(n)
     found = {int(n): r for n, r in out["robust"].items() if "screws" in r}
     if cfg.n_max < 4 and not any(r["holds_worst"] for r in found.values()):
-        rs = search_robust(space, kind, vl, prm, cup.f_max_n, 4, robust_limit)  # more modules, only where fewer are not robust
-        o = rs.outcome
-        row = {"search_s": round(o.time_s, 2), "proven": o.proven, "gap_n": _num(o.gap), **rs.to_dict()}
-        if o.config is not None:
-            pts, nrm = space.points[o.config], space.normals[o.config]
-            row.update(_config_row(pts, nrm, assess(pts, nrm)))
-            row["key_n"] = _num(o.worst)
+        row = robust_row(4)  # more modules, only where fewer are not robust
+        if "screws" in row:
             found[4] = row
         out["robust"]["4"] = row
     holding = [n for n in sorted(found) if found[n]["holds_worst"]]
