@@ -42,7 +42,7 @@ LIMITS: tuple[str, ...] = ("", "pull-off", "peel", "slide", "twist", "moves", "t
 
 PULL, PEEL, SLIDE, TWIST, MOVES, TILTS = 1, 2, 3, 4, 5, 6
 
-SCRATCH = 128
+SCRATCH = 192
 """Length of the judge's work space."""
 
 
@@ -101,6 +101,45 @@ def _cup_errors(wv: NDArray[np.float64], d: float, th: float, geo_row: NDArray[n
 
 
 @jit
+def _twist_error(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.float64], cw: NDArray[np.float64], at: int,
+                 prm: NDArray[np.float64], bnd: NDArray[np.float64]) -> float:
+    """A bound on |u' - u| in the representative's softened energy norm, for the twist u it solves and any
+    member's u' (see the module's **Groups**): the first-order error of this twist itself.
+
+    u' - u = -K_s'^-1 D u with D = K_s' - K_s, so |u' - u| <= |D u|_* / (1 - eta), and D u is
+    each cup's change applied to u alone: its transport by the member's offset delta (a twist x
+    moves the cup by delta x theta_x more), the turn of its normal (within dq of its stiffness) and
+    the spread of the levers (sigma_d on E). With x^T D_j u bounded by the cup's own energy |u|_j,
+    force |F_j| and the twist's rotation |theta_u|, and sum_j |x|_j^2 = x^T K x, Cauchy-Schwarz
+    gives the bound; a wide group with small forces gets a small error, unlike eta |u|. cw holds the
+    cups' wrenches under u, cup j's at cw[12 j + at : 12 j + at + 6].
+    """
+    ell, k_t, k_n, k_b, k_tau = prm[4], prm[7], prm[8], prm[9], prm[10]
+    eta, c_rot, sig_c, sig_d = bnd[0], bnd[1], bnd[3], bnd[5]
+    c = c_rot * ell * ell  # the scaled rotational compliance
+    k_max = max(k_t, k_n)
+    th = norm(u, 3, 6) / ell
+    sq = 0.0
+    lin = 0.0
+    for j in range(sel.shape[0]):
+        m = sel[j]
+        dr, dq = geo[m, 0], geo[m, 2]
+        a = cw[12 * j + at : 12 * j + at + 6]
+        force = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        energy = (a[0] * a[0] + a[1] * a[1]) / k_t + a[2] * a[2] / k_n + ((a[3] * a[3] + a[4] * a[4]) / k_b
+                                                                        + a[5] * a[5] / k_tau) * ell * ell
+        ups = math.sqrt(k_max) * dr * th  # |delta x theta_u| in the cup's norm
+        aj = math.sqrt(k_max * c_rot) * dr  # the same for a unit twist x
+        uj = math.sqrt(max(energy, 0.0)) + ups
+        b = dq * uj + ups
+        sq += b * b
+        lin += aj * dq * uj + dr * math.sqrt(c_rot) * force + aj * ups
+    g = math.sqrt(1.0 + max(sig_c, 0.0) * c)
+    lin += sig_d * math.sqrt(c) * math.sqrt(u[3] * u[3] + u[4] * u[4])
+    return (g * math.sqrt(sq) + lin) / (1.0 - eta)
+
+
+@jit
 def _cup_wrench(h: NDArray[np.float64], m: int, u: NDArray[np.float64], a: NDArray[np.float64]) -> None:
     """a = -h[m] u: the cup's scaled local wrench on the part."""
     for i in range(6):
@@ -114,8 +153,7 @@ def _cup_wrench(h: NDArray[np.float64], m: int, u: NDArray[np.float64], a: NDArr
 def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.float64],
                w0: NDArray[np.float64], w1: NDArray[np.float64], prm: NDArray[np.float64], bnd: NDArray[np.float64],
                scratch: NDArray[np.float64]) -> tuple[float, int, int]:
-    """(exit press, limit code, cup) of one load case, its twists in scratch[0:12] and the cups' wrenches
-    in scratch[12:24] (the last cup's). bnd = (eta, c_rot, c_trans, sigma, energy growth) from judge_cases."""
+    """(exit press, limit code, cup) of one load case, its twists in scratch[0:12]. bnd = (eta, c_rot, c_trans, sigma, energy growth, sigma's half-spread) from judge_cases."""
     tol_mm, tol_rad, ell = prm[5], prm[6], prm[4]
     eta, c_rot, c_trans, sig = bnd[0], bnd[1], bnd[2], bnd[3]
     bounding = bnd[4] > 1.0
@@ -126,6 +164,13 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
     grow = math.sqrt(bnd[4])
     d0 = amp * math.sqrt(max(soft_solve(kinv, sig, minv, w0, u0), 0.0))  # energy-norm errors of the twists
     d1 = amp * math.sqrt(max(soft_solve(kinv, sig, minv, w1, u1), 0.0))
+    cw = scratch[128:176]  # a group's cup wrenches, cup j's at zero press at 12 j and per newton at 12 j + 6
+    if bounding:
+        for j in range(sel.shape[0]):
+            _cup_wrench(h, sel[j], u0, cw[12 * j : 12 * j + 6])
+            _cup_wrench(h, sel[j], u1, cw[12 * j + 6 : 12 * j + 12])
+        d0 = min(d0, _twist_error(sel, geo, u0, cw, 0, prm, bnd))
+        d1 = min(d1, _twist_error(sel, geo, u1, cw, 6, prm, bnd))
     best, code, cup = INF, 0, -1
     dl = norm(u1, 0, 3) - math.sqrt(c_trans) * d1
     if dl > 0.0:
@@ -137,11 +182,13 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
     th1 = norm(u1, 3, 6) / ell
     for j in range(sel.shape[0]):
         m = sel[j]
-        _cup_wrench(h, m, u0, a0)
-        _cup_wrench(h, m, u1, a1)
         if bounding:
+            a0, a1 = cw[12 * j : 12 * j + 6], cw[12 * j + 6 : 12 * j + 12]
             _cup_errors(a0, d0, th0, geo[m], grow, prm, e0)
             _cup_errors(a1, d1, th1, geo[m], grow, prm, e1)
+        else:
+            _cup_wrench(h, m, u0, a0)
+            _cup_wrench(h, m, u1, a1)
         t, c = _cup_exit(a0, a1, e0, e1, prm)
         if t < best:
             best, code, cup = t, c, j
@@ -180,7 +227,7 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
         record: also write the twists and cup wrenches (for the report).
         u_out: (L, 2, 6) receives the scaled twist at zero press and per newton.
         w_out: (L, n, 2, 6) receives each cup's scaled local wrench likewise.
-        scratch: (128,) work space (no allocation in the inner loop).
+        scratch: (SCRATCH,) work space (no allocation in the inner loop).
 
     Returns:
         The smallest exit press over the load cases evaluated.
@@ -191,7 +238,7 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
     bounding = eta_c > 0.0 or lev_d > 0.0
     keff = scratch[64:100].reshape((6, 6))
     minv = scratch[100:103]
-    bnd = scratch[110:115]
+    bnd = scratch[110:116]
     for i in range(24, 32):
         scratch[i] = 0.0  # the cups' error bounds: zero when exact
     worst = INF
@@ -204,7 +251,7 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
             if not bounding:
                 best, code = 0.0, TILTS  # it tips over under its own weight
         else:
-            bnd[0], bnd[1], bnd[2], bnd[3], bnd[4] = 0.0, 0.0, 0.0, sig_c, 1.0
+            bnd[0], bnd[1], bnd[2], bnd[3], bnd[4], bnd[5] = 0.0, 0.0, 0.0, sig_c, 1.0, sig_d
             if bounding:
                 bnd[0], bnd[1], bnd[2] = case_eta(kinv, eta_c, sig_c, sig_d, minv, keff, prm)
                 # a member's elastic energy: at most (1 + eta + sigma_max c) times the softened one

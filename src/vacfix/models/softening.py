@@ -42,11 +42,16 @@ def cups_eta(kinv: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.
     k_max = max(prm[7], prm[8])
     c_rot = _block_eig_bound(kinv, 3) / (ell * ell)
     eta = 0.0
+    dq_max, cross, quad = 0.0, 0.0, 0.0
     for j in range(sel.shape[0]):
         dr, dq = geo[sel[j], 0], geo[sel[j], 2]
         a = dr * math.sqrt(k_max * c_rot)
         eta += dq + 2.0 * a * math.sqrt(1.0 + dq) + a * a
-    return eta
+        # the same with Cauchy-Schwarz over the cups (sum_j |x|_j^2 = |x|^2): each cup's share of the energy
+        dq_max = max(dq_max, dq)
+        cross += ((1.0 + dq) * a) ** 2
+        quad += (1.0 + dq) * a * a
+    return min(eta, dq_max + 2.0 * math.sqrt(cross) + quad)
 
 
 @jit

@@ -1,0 +1,91 @@
+"""The exact search's group bounds: never below the exact judge of any configuration the group stands for.
+
+The search equals brute force only if every bound it prunes with is a true upper bound. These tests
+check that directly, node tuple by node tuple, on clustered candidates (cups a few millimetres apart
+with tilted normals: the groups the search bounds near its leaves), against the exact judge of each
+member configuration.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from factories import CUP
+from vacfix.models.compliance import SCRATCH, judge_cases
+from vacfix.models.linalg import inverse_spd
+from vacfix.models.loads import LoadCases
+from vacfix.search import exact, kernels
+from vacfix.search import reference as ref
+from vacfix.search.exact import Judge, SearchSpace
+
+
+def _clustered(seed: int, spread: float, tilt: float) -> tuple[SearchSpace, Judge]:
+    """Three clusters of four candidates around a COM, screws above; spread (mm) and tilt (rad) per cluster."""
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(0, 2 * np.pi) + np.array([0.0, 2.1, 4.2]) + rng.uniform(-0.3, 0.3, 3)
+    centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(25, 60, (3, 1))
+    pts, nrm = [], []
+    for c in centres:
+        base = rng.normal(size=3) * tilt + [0, 0, 1]
+        for _ in range(4):
+            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, 2.0)])
+            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
+    pts_a = np.array(pts)
+    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    com = np.array([*rng.uniform(-5, 5, 2), rng.uniform(15, 60)])
+    scr = np.column_stack([rng.uniform(-50, 50, (3, 2)), np.full(3, 70.0)])
+    ax = rng.normal(size=(3, 3)) * 0.2 + [0, 0, -1]
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    scene = ref.Scene(pts_a, nrm_a, com, rng.uniform(0.3, 1.5), scr, ax, rng.uniform(-80, 80, 3))
+    lc = ref.loads(scene)
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(3), 3, np.linalg.norm(scr - com, axis=1))
+    space = SearchSpace(pts_a, nrm_a, np.zeros(pts_a.shape[0], dtype=np.int64), com, CUP.radius, "disks", "none", 60.0, math.inf)
+    return space, Judge("compliance", loads, CUP, CUP.f_max)
+
+
+def _members(p: kernels.Problem, nodes: tuple[int, ...]) -> list[np.ndarray]:
+    """Every configuration of the tuple, as tree positions (distinct, increasing where a node repeats)."""
+    ranges = [range(int(p.lo[a]), int(p.hi[a])) for a in nodes]
+    out = []
+    for pos in itertools.product(*ranges):
+        if len(set(pos)) == len(pos) and all(pos[i] < pos[i + 1] for i in range(len(pos) - 1) if nodes[i] == nodes[i + 1]):
+            out.append(np.array(pos, dtype=np.int64))
+    return out
+
+
+def _group_judge(p: kernels.Problem, nodes: tuple[int, ...]) -> float:
+    """The judge alone over the group (the representative's matrices, the nodes' sizes): no tipping bound."""
+    sel = np.array(nodes, dtype=np.int64)
+    ksum, kinv, work = p.node_mat[sel].sum(axis=0), np.zeros((6, 6)), np.zeros((6, 6))
+    assert inverse_spd(ksum, kinv, work) > 0.0
+    out = np.zeros((p.w0.shape[0], 3))
+    return float(judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, np.arange(p.w0.shape[0]), p.prm, bar=-math.inf,
+                             out=out, record=False, u_out=p.dummy3, w_out=p.dummy4, scratch=np.zeros(SCRATCH)))
+
+
+@pytest.mark.parametrize(("seed", "spread", "tilt"), [(s, sp, t) for s in range(4) for sp, t in ((0.5, 0.01), (2.0, 0.05), (6.0, 0.15))])
+def test_a_group_bound_is_never_below_any_of_its_configurations(seed: int, spread: float, tilt: float) -> None:
+    space, judge = _clustered(seed, spread, tilt)
+    p, _ = exact._problem(space, judge, 3, np.arange(space.points.shape[0]))
+    state = kernels.make_state(judge.loads.n_cases, 64)
+    small = [a for a in range(p.lo.shape[0]) if p.hi[a] - p.lo[a] <= 4]
+    checked = tight = 0
+    for nodes in itertools.combinations_with_replacement(small, 3):
+        configs = _members(p, nodes)
+        if not configs or len(configs) > 64:
+            continue
+        best = max(kernels._judge_exact(p, state, pos, -math.inf) for pos in configs)
+        padded = np.zeros(4, dtype=np.int64)
+        padded[:3] = nodes
+        ub = kernels.bound(p, state, padded, -math.inf)
+        assert ub >= best * (1 - 1e-9) - 1e-9, (nodes, ub, best)
+        alone = _group_judge(p, nodes)
+        assert alone >= best * (1 - 1e-9) - 1e-9, (nodes, alone, best)
+        checked += 1
+        tight += bool(math.isfinite(alone) and alone < 2 * best + 1.0)
+    assert checked >= 20
+    assert tight >= 1  # some bounds are close enough to their groups' best to mean something
