@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-LEAF_SIZE = 2
+LEAF_SIZE = 4
 """Most candidates in a leaf."""
-LEAF_DIAMETER = 3.0
+LEAF_DIAMETER = 5.0
 """Largest XY diagonal of a leaf with more than one candidate (mm): a leaf is split
 further when its members spread wider, so that bounds over leaves stay tight."""
 
