@@ -54,7 +54,8 @@ def _cup_exit(
 
     Args:
         w0, w1: (6,) scaled local wrench at zero press and per newton.
-        e0, e1: (4,) error bounds on the groups (T, N, M, tau) of w0 and w1.
+        e0, e1: (6,) error bounds on the groups (T, N, M, tau) of w0 and w1, then on the peel's and the
+            slide's slack (see _cup_errors).
         prm: the core's parameter vector (see ComplianceParams.vector).
     """
     v, mu, r, rho, ell = prm[0], prm[1], prm[2], prm[3], prm[4]
@@ -63,13 +64,13 @@ def _cup_exit(
     best = linear_exit(-n0, -n1)
     code = 1
     s = rho / ell
-    t = cone_exit(w0[3], w0[4], w1[3], w1[4], s * n0 + e0[2], s * n1 + e1[2])
+    t = cone_exit(w0[3], w0[4], w1[3], w1[4], s * (w0[2] + v) + e0[4], s * w1[2] + e1[4])
     if t < best - 1e-9 * (1.0 + abs(t)):  # a peel that coincides with the pull-off is the pull-off
         best, code = t, 2
     q = ell / r
     for sign in (1.0, -1.0):
-        c0 = mu * n0 + e0[0] + q * e0[3] - sign * q * w0[5]
-        c1 = mu * n1 + e1[0] + q * e1[3] - sign * q * w1[5]
+        c0 = mu * (w0[2] + v) + e0[5] - sign * q * w0[5]
+        c1 = mu * w1[2] + e1[5] - sign * q * w1[5]
         t = cone_exit(w0[0], w0[1], w1[0], w1[1], c0, c1)
         if t < best:
             best = t
@@ -82,11 +83,13 @@ def _cup_exit(
 
 
 @jit
-def _cup_errors(wv: NDArray[np.float64], d: float, th: float, geo_row: NDArray[np.float64], grow: float,
+def _cup_errors(wv: NDArray[np.float64], d: float, th: float, geo_row: NDArray[np.float64], grow: float, c_rot: float,
                 prm: NDArray[np.float64], e: NDArray[np.float64]) -> None:
-    """Error bounds e = (T, N, M, tau) on a group member's cup wrench around the representative's wv.
+    """Error bounds e = (T, N, M, tau, peel slack, slide slack) on a group member's cup wrench around the
+    representative's wv.
 
-    d is the energy-norm error of the twist, th the representative's rotation (rad).
+    d is the energy-norm error of the twist, th the representative's rotation (rad), c_rot the
+    representative's rotational compliance (rad^2 per unit energy).
     """
     ell, k_t, k_n, k_b, k_tau = prm[4], prm[7], prm[8], prm[9], prm[10]
     dr, alpha = geo_row[0], geo_row[1]
@@ -96,8 +99,20 @@ def _cup_errors(wv: NDArray[np.float64], d: float, th: float, geo_row: NDArray[n
     br = alpha * th  # change of its rotation (rad)
     e[0] = math.sqrt(k_t) * grow * d + k_t * bt
     e[1] = math.sqrt(k_n) * grow * d + k_n * bt
-    e[2] = (math.sqrt(k_b) * grow * d + k_b * br) / ell
-    e[3] = (math.sqrt(k_tau) * grow * d + k_tau * br) / ell
+    # A cup's bending and torsion follow the part's rotation, which every cup's springs resist: its
+    # error is at most sqrt(c_rot) d, often far less than the cup's own share of the energy allows.
+    turn = math.sqrt(c_rot) * d
+    e[2] = (min(math.sqrt(k_b) * grow * d, k_b * turn) + k_b * br) / ell
+    e[3] = (min(math.sqrt(k_tau) * grow * d, k_tau * turn) + k_tau * br) / ell
+    # The peel's slack s |dN| + |dM| and the slide's mu |dN| + |dT| + q |dtau| are each one linear
+    # functional of the same change of the cup's deformation: its twist part is bounded by the
+    # functional's dual norm in the cup's energy, less than the sum of the parts' own bounds.
+    mu, r = prm[1], prm[2]
+    s, q = prm[3] / ell, ell / r
+    peel = math.sqrt(s * s * k_n + k_b / (ell * ell)) * grow * d + s * k_n * bt + k_b * br / ell
+    slide = math.sqrt(mu * mu * k_n + k_t + k_tau / (r * r)) * grow * d + (mu * k_n + k_t) * bt + k_tau * br / r
+    e[4] = min(s * e[1] + e[2], peel)
+    e[5] = min(mu * e[1] + e[0] + q * e[3], slide)
 
 
 @jit
@@ -158,7 +173,7 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
     eta, c_rot, c_trans, sig = bnd[0], bnd[1], bnd[2], bnd[3]
     bounding = bnd[4] > 1.0
     u0, u1, a0, a1 = scratch[0:6], scratch[6:12], scratch[12:18], scratch[18:24]
-    e0, e1 = scratch[24:28], scratch[28:32]
+    e0, e1 = scratch[64:70], scratch[70:76]
     minv = scratch[100:103]
     amp = eta / (1.0 - eta)
     grow = math.sqrt(bnd[4])
@@ -184,8 +199,8 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
         m = sel[j]
         if bounding:
             a0, a1 = cw[12 * j : 12 * j + 6], cw[12 * j + 6 : 12 * j + 12]
-            _cup_errors(a0, d0, th0, geo[m], grow, prm, e0)
-            _cup_errors(a1, d1, th1, geo[m], grow, prm, e1)
+            _cup_errors(a0, d0, th0, geo[m], grow, c_rot, prm, e0)
+            _cup_errors(a1, d1, th1, geo[m], grow, c_rot, prm, e1)
         else:
             _cup_wrench(h, m, u0, a0)
             _cup_wrench(h, m, u1, a1)
@@ -236,10 +251,9 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
     eta_c = cups_eta(kinv, sel, geo, prm)
     lev_c, lev_d = lever_range(sel, geo)
     bounding = eta_c > 0.0 or lev_d > 0.0
-    keff = scratch[64:100].reshape((6, 6))
     minv = scratch[100:103]
     bnd = scratch[110:116]
-    for i in range(24, 32):
+    for i in range(64, 76):
         scratch[i] = 0.0  # the cups' error bounds: zero when exact
     worst = INF
     for oi in range(order.shape[0]):
@@ -253,7 +267,7 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
         else:
             bnd[0], bnd[1], bnd[2], bnd[3], bnd[4], bnd[5] = 0.0, 0.0, 0.0, sig_c, 1.0, sig_d
             if bounding:
-                bnd[0], bnd[1], bnd[2] = case_eta(kinv, eta_c, sig_c, sig_d, minv, keff, prm)
+                bnd[0], bnd[1], bnd[2] = case_eta(kinv, eta_c, sig_c, sig_d, minv, prm)
                 # a member's elastic energy: at most (1 + eta + sigma_max c) times the softened one
                 bnd[4] = 1.0 + bnd[0] + max(sig_c + sig_d, 0.0) * bnd[1] * ell * ell
             if bnd[0] < 0.5:

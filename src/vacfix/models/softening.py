@@ -23,14 +23,26 @@ from vacfix.models.linalg import norm
 
 
 @jit
-def _block_eig_bound(a: NDArray[np.float64], lo: int) -> float:
-    """An upper bound on the largest eigenvalue of the symmetric PSD 3x3 block a[lo:lo+3, lo:lo+3]."""
-    tr = a[lo, lo] + a[lo + 1, lo + 1] + a[lo + 2, lo + 2]
+def _soft_entry(kinv: NDArray[np.float64], sigma: float, minv: NDArray[np.float64], i: int, j: int) -> float:
+    """Entry (i, j) of (K - sigma E)^-1 (see softening): kinv's own when sigma is 0 (minv unread)."""
+    if sigma == 0.0:
+        return float(kinv[i, j])
+    a0 = sigma * (minv[0] * kinv[i, 3] + minv[1] * kinv[i, 4])
+    a1 = sigma * (minv[1] * kinv[i, 3] + minv[2] * kinv[i, 4])
+    return float(kinv[i, j] + a0 * kinv[3, j] + a1 * kinv[4, j])
+
+
+@jit
+def _block_eig_bound(kinv: NDArray[np.float64], sigma: float, minv: NDArray[np.float64], lo: int) -> float:
+    """An upper bound on the largest eigenvalue of the 3x3 block [lo:lo+3, lo:lo+3] of (K - sigma E)^-1
+    (symmetric PSD): the smaller of its trace and its largest absolute row sum."""
+    tr = 0.0
     rows = 0.0
     for i in range(lo, lo + 3):
+        tr += _soft_entry(kinv, sigma, minv, i, i)
         s = 0.0
         for j in range(lo, lo + 3):
-            s += abs(a[i, j])
+            s += abs(_soft_entry(kinv, sigma, minv, i, j))
         rows = max(rows, s)
     return min(tr, rows)
 
@@ -40,7 +52,7 @@ def cups_eta(kinv: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.
     """The relative (Loewner) deviation of the members' elastic stiffness from the representative's (see judge_cases)."""
     ell = prm[4]
     k_max = max(prm[7], prm[8])
-    c_rot = _block_eig_bound(kinv, 3) / (ell * ell)
+    c_rot = _block_eig_bound(kinv, 0.0, kinv[0], 3) / (ell * ell)
     eta = 0.0
     dq_max, cross, quad = 0.0, 0.0, 0.0
     for j in range(sel.shape[0]):
@@ -108,27 +120,24 @@ def soft_solve(kinv: NDArray[np.float64], sigma: float, minv: NDArray[np.float64
 def soft_inverse(kinv: NDArray[np.float64], sigma: float, minv: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     """out = (K - sigma E)^-1 (see softening)."""
     for i in range(6):
-        a0 = sigma * (minv[0] * kinv[i, 3] + minv[1] * kinv[i, 4])
-        a1 = sigma * (minv[1] * kinv[i, 3] + minv[2] * kinv[i, 4])
         for j in range(6):
-            out[i, j] = kinv[i, j] + a0 * kinv[3, j] + a1 * kinv[4, j]
+            out[i, j] = _soft_entry(kinv, sigma, minv, i, j)
 
 
 @jit
 def case_eta(kinv: NDArray[np.float64], eta_c: float, sig_c: float, sig_d: float, minv: NDArray[np.float64],
-             keff: NDArray[np.float64], prm: NDArray[np.float64]) -> tuple[float, float, float]:
+             prm: NDArray[np.float64]) -> tuple[float, float, float]:
     """(eta, c_rot, c_trans) of one load case of a group: the members' softened stiffness lies within
-    (1 +- eta) of the representative's K - sig_c E (keff receives its inverse).
+    (1 +- eta) of the representative's K - sig_c E.
 
     The elastic part deviates by eta_c of K = (K - sig_c E) + sig_c E, at most
     eta_c (1 + sig_c c) of the softened one; the members' sigma by sig_d, at
-    most sig_d c of it, c the largest rotational compliance of keff.
+    most sig_d c of it, c the largest rotational compliance of (K - sig_c E)^-1.
     """
-    soft_inverse(kinv, sig_c, minv, keff)
-    c = _block_eig_bound(keff, 3)  # scaled: sigma is scaled alike
+    c = _block_eig_bound(kinv, sig_c, minv, 3)  # scaled: sigma is scaled alike
     eta = eta_c * (1.0 + max(sig_c, 0.0) * c) + sig_d * c
     ell = prm[4]
-    return eta, c / (ell * ell), _block_eig_bound(keff, 0)
+    return eta, c / (ell * ell), _block_eig_bound(kinv, sig_c, minv, 0)
 
 
 @jit
@@ -149,7 +158,6 @@ def moment_caps(kinv: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[
     eta_c = cups_eta(kinv, sel, geo, prm)
     lev_c, lev_d = lever_range(sel, geo)
     minv = scratch[100:103]
-    keff = scratch[64:100].reshape((6, 6))
     u = scratch[103:109]
     n = max(sel.shape[0], 1)
     for case in range(w0.shape[0]):
@@ -159,7 +167,7 @@ def moment_caps(kinv: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[
             return False
         eta, c_rot = 0.0, 0.0
         if eta_c > 0.0 or sig_d > 0.0:
-            eta, c_rot, _ = case_eta(kinv, eta_c, sig_c, sig_d, minv, keff, prm)
+            eta, c_rot, _ = case_eta(kinv, eta_c, sig_c, sig_d, minv, prm)
         if eta >= 0.5:
             return False
         amp = eta / (1.0 - eta)
