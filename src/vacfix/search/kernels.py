@@ -139,6 +139,17 @@ def _move_to_front(order: NDArray[np.int64], case: int) -> None:
 
 
 @jit
+def _sort_tuple(nodes: NDArray[np.int64], n: int) -> None:
+    for i in range(1, n):
+        j = i
+        while j > 0 and nodes[j - 1] > nodes[j]:
+            t = nodes[j]
+            nodes[j] = nodes[j - 1]
+            nodes[j - 1] = t
+            j -= 1
+
+
+@jit
 def consider(p: Problem, s: State, pos: NDArray[np.int64]) -> bool:
     """Score one configuration (tree positions) and keep it if it beats the incumbent."""
     n = p.n
@@ -168,7 +179,7 @@ def consider(p: Problem, s: State, pos: NDArray[np.int64]) -> bool:
                 _move_to_front(s.order, s.order[c])
                 break
         return False
-    ids.sort()
+    _sort_tuple(ids, n)
     qt = quantize(worst)
     if found and not better(qt, qm, ids, s.inc_key[0], s.inc_key[1], s.inc_ids[:n]):
         return False
@@ -235,17 +246,6 @@ def _keep(s: State, ub: float, ubm: float) -> bool:
     if s.ist[FOUND] == 0:
         return True
     return may_beat(ub, ubm, s.inc_key[0], s.inc_key[1])
-
-
-@jit
-def _sort_tuple(nodes: NDArray[np.int64], n: int) -> None:
-    for i in range(1, n):
-        j = i
-        while j > 0 and nodes[j - 1] > nodes[j]:
-            t = nodes[j]
-            nodes[j] = nodes[j - 1]
-            nodes[j - 1] = t
-            j -= 1
 
 
 @jit
