@@ -16,13 +16,18 @@ stiffness then lies within (1 +- eta_c) of the representative's in the
 Loewner order, eta_c = sum_j (dq_j + 2 a_j sqrt(1 + dq_j) + a_j^2) with
 a_j = dr_j sqrt(k_max c_rot) (moving a cup by dr is a congruence of its
 stiffness by a near-identity transport; c_rot bounds the fixture's
-rotational compliance), and the softened one within (1 +- eta) of the
+rotational compliance), or the same summed with Cauchy-Schwarz over the
+cups, whichever is smaller; the softened one within (1 +- eta) of the
 representative's softened at the levers' centre (see
-:func:`vacfix.models.softening.case_eta`), so the twist is within
-eta / (1 - eta) of the representative's in the energy norm, and each cup's
-wrench within the bounds of :func:`_cup_errors`. The limits are then
+:func:`vacfix.models.softening.case_eta`). Each twist u is then within
+min(eta |u|, |D u|_*) / (1 - eta) of the representative's in the energy
+norm, |D u|_* bounded from this twist's own rotation and the cups' own
+forces (:func:`_twist_error`), and each cup's wrench within the bounds of
+:func:`_cup_errors` (its bending and torsion through the part's rotation,
+its peel and slide slack each through one dual norm). The limits are then
 evaluated with every coefficient moved to its most favourable value: an
-upper bound.
+upper bound. ``tests/test_search_bounds.py`` checks it against the exact
+judge of every member configuration.
 """
 
 from __future__ import annotations
