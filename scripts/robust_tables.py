@@ -202,8 +202,11 @@ def markdown(results: list[dict[str, Any]], args: dict[str, Any]) -> str:
         f"({1 + 2 * 4 * 4 * u.cone_sides} load cases per screw with the nominal one, twice the cone's for a screw with a tool torque; "
         "the COM's z half-width moves no load). "
         "mu and the common stiffness scale are at",
-        "their exact worst (the smallest: friction limits only loosen with mu; scaling both stiffnesses leaves every cup force",
-        "unchanged and only slows the motion). The stiffness ratio (3 values) and the module placement (the plan's and 64",
+        "their worst (the smallest: friction limits only loosen with mu; scaling both stiffnesses leaves the springs' share of",
+        "every cup force unchanged and only slows the motion, and gravity's geometric stiffness weighs more against softer",
+        "springs, which shifts the shares by up to 0.16 % of a threshold in the favourable direction, measured; the mass enters",
+        "that softening too, a second-order share the vertices do not bound exactly). The stiffness ratio (3 values) and the",
+        "module placement (the plan's and 64",
         "corner combinations of +-1 mm per module) are a stated grid, not a bound. 'moves' is checked at the nominal COM",
         "with the 1 mm tolerance lowered by 1 deg x 15 mm (the farthest COM of the box). The worst case is therefore a lower",
         f"bound over the loads (exact for the box and the press point; the cone's polygon overstates its half-angle by "
