@@ -259,19 +259,38 @@ def section_first_run(quick: bool, results: dict[str, Any]) -> list[str]:
         cache = Path(tmp) / "numba-cache"
         out["compile"] = run_child("compile", {}, env={"NUMBA_CACHE_DIR": str(cache)})
         out["compile_warm"] = run_child("compile", {}, env={"NUMBA_CACHE_DIR": str(cache)})
-        demo_cache = Path(tmp) / "numba-demo"
-        for label in ("first", "warm"):
+        # The baseline, in the same run: a first run compiling on one core (no warm-up child).
+        for label, warmup in (("first_one_core", "0"), ("first", "1"), ("warm", "1")):
+            demo_cache = Path(tmp) / ("numba-demo-baseline" if label == "first_one_core" else "numba-demo")
+            folder = Path(tmp) / f"demo-{label}"
             t0 = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "vacfix", "demo", "--out", str(Path(tmp) / f"demo-{label}"), "--quiet"], capture_output=True, text=True,
-                                  env={**os.environ, "NUMBA_CACHE_DIR": str(demo_cache)}, cwd=tmp)
-            out[f"demo_{label}"] = {"wall_s": time.perf_counter() - t0, "exit": done.returncode}
+            done = subprocess.run([sys.executable, "-m", "vacfix", "demo", "--out", str(folder), "--quiet"], capture_output=True, text=True,
+                                  env={**os.environ, "NUMBA_CACHE_DIR": str(demo_cache), "VACFIX_WARMUP": warmup}, cwd=tmp)
+            out[f"demo_{label}"] = {"wall_s": time.perf_counter() - t0, "exit": done.returncode, "plan": _plan_headline(folder)}
     results["first_run"] = out
+    same = out["demo_first"]["plan"] == out["demo_warm"]["plan"] == out["demo_first_one_core"]["plan"]
+    ratio = out["demo_first"]["wall_s"] / out["demo_first_one_core"]["wall_s"]
+    plans = ", ".join(f"{key[5:]}: {run['plan']}" for key, run in out.items() if key.startswith("demo_"))
     return ["## First run and compilation", "",
             "| what | wall s |", "|---|---:|",
             f"| compile every kernel (empty numba cache) and run a small search | {out['compile'].get('compile_and_search_s', float('nan')):.1f} |",
             f"| the same with the cache filled | {out['compile_warm'].get('compile_and_search_s', float('nan')):.1f} |",
-            f"| `vacfix demo`, first run (empty cache; exit {out['demo_first']['exit']}) | {out['demo_first']['wall_s']:.1f} |",
-            f"| `vacfix demo`, warm (exit {out['demo_warm']['exit']}) | {out['demo_warm']['wall_s']:.1f} |"]
+            f"| `vacfix demo`, first run, compiling on one core (`VACFIX_WARMUP=0`, the baseline; exit {out['demo_first_one_core']['exit']}) | "
+            f"{out['demo_first_one_core']['wall_s']:.1f} |",
+            f"| `vacfix demo`, first run (empty cache, warm-up child on the second core; exit {out['demo_first']['exit']}) | "
+            f"{out['demo_first']['wall_s']:.1f} ({ratio:.2f} x the baseline) |",
+            f"| `vacfix demo`, warm (exit {out['demo_warm']['exit']}) | {out['demo_warm']['wall_s']:.1f} |",
+            "",
+            f"The three runs chose the same plan (modules, worst screw): {'yes' if same else 'no'} ({plans})."]
+
+
+def _plan_headline(folder: Path) -> str:
+    """A plan folder's chosen n and worst screw, to compare runs."""
+    try:
+        plan = json.loads((folder / "plan.json").read_text(encoding="utf-8"))["plan"]
+        return f"{plan['n']} modules, {plan['worst_threshold_n']:.2f} N"
+    except (OSError, KeyError, ValueError):
+        return "no plan"
 
 
 def section_search(quick: bool, results: dict[str, Any]) -> list[str]:

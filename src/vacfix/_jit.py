@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
@@ -75,6 +76,58 @@ def refresh_cache(root: Path) -> bool:
 
 if _njit is not None:  # pragma: no cover - depends on the environment
     refresh_cache(Path(__file__).resolve().parent)
+
+
+_now = time.perf_counter
+
+
+class _CompileClock:
+    """Seconds this process has spent compiling kernels (numba's compile events, outermost only)."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+        self._depth = 0
+        self._t0 = 0.0
+
+    def on_start(self, event: Any) -> None:
+        if self._depth == 0:
+            self._t0 = _now()
+        self._depth += 1
+
+    def on_end(self, event: Any) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.total += _now() - self._t0
+
+
+_clock = _CompileClock()
+if _njit is not None:  # pragma: no cover - depends on the environment
+    from numba.core import event as _event
+
+    class _Listener(_event.Listener):  # type: ignore[misc]
+        def on_start(self, event: Any) -> None:
+            _clock.on_start(event)
+
+        def on_end(self, event: Any) -> None:
+            _clock.on_end(event)
+
+    _event.register("numba:compile", _Listener())
+
+
+def waited_for_compile(seconds: float) -> None:
+    """Count seconds spent waiting for another process to compile kernels (vacfix._warmup) as compiling."""
+    _clock.total += seconds
+
+
+def compile_seconds() -> float:
+    """Seconds spent compiling kernels (or waiting for them) in this process so far (0 without numba)."""
+    return _clock.total + (_now() - _clock._t0 if _clock._depth else 0.0)
+
+
+def work_clock() -> float:
+    """A clock (s) that stands still while numba compiles: time limits measure the work, not the
+    first run's compilation, so a first run is given the same search time as any other."""
+    return _now() - compile_seconds()
 
 
 def jit(func: F) -> F:

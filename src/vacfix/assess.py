@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from vacfix import _warmup
 from vacfix.config import Config
 from vacfix.inputs.cups import CupModel
 from vacfix.inputs.screws import Screw
@@ -58,6 +59,7 @@ def assess(
         The verdicts, and the affine force coefficients for the curves:
         'point_alpha', 'point_beta', 'cup_alpha', 'cup_beta', each (S, n).
     """
+    _warmup.wait("report")
     press = config.press_n
     n = points.shape[0]
     judge = "point" if config.profile == "paper" else "compliance"

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -20,6 +19,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from vacfix._jit import work_clock
 from vacfix.access import (
     AccessSettings,
     CandidateAccess,
@@ -173,11 +173,11 @@ def search_each_n(config: Config, one: Callable[[int, float, float | None], T], 
     """
     out: dict[int, T] = {}
     ns = list(range(config.n_min, config.n_max + 1))
-    start = time.perf_counter()
+    start = work_clock()  # compiling kernels on a first run does not use up the time limit
     for k, n in enumerate(ns):
         if n == 4 and any(holds(worst(s), config.press_n) for s in out.values()):
             continue
-        left = config.time_limit_s - (time.perf_counter() - start) if config.time_limit_s > 0 else 0.0
+        left = config.time_limit_s - (work_clock() - start) if config.time_limit_s > 0 else 0.0
         share = 0.0 if config.time_limit_s <= 0 else max(0.2, left * SHARE_WEIGHTS[n] / sum(SHARE_WEIGHTS[m] for m in ns[k:]))
         decided = config.press_n if config.time_limit_s > 0 and n < ns[-1] else None
         out[n] = one(n, share, decided)

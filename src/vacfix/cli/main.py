@@ -85,6 +85,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     code = _main(argv)
     if argv is None and code in (130, 143):
+        from vacfix import _warmup
+
+        _warmup.stop()  # os._exit skips atexit: end the warm-up child here
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()

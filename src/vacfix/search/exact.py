@@ -29,10 +29,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from vacfix import _warmup
+from vacfix._jit import work_clock
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
-from vacfix.search import kernels
+from vacfix.search import bounds, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.groups import compliance_groups, lattice, medoids, node_min, pairs
 from vacfix.search.tree import build_tree
@@ -178,18 +180,39 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
     return problem, tree.order
 
 
+def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
+    """On a first run, wait for the warm-up child's judge kernels (see :mod:`vacfix._warmup`).
+
+    Meanwhile compile the parts of the group bound that the child does not: called here from
+    Python on the root tuple, with the same types as from the search's kernels."""
+    if _warmup.running():
+        root = np.zeros(4, dtype=np.int64)
+        bounds.tuple_feasible(problem, root)
+        bounds.margin_bound(problem, root)
+        bounds.node_boxes(problem, state, root)
+        if problem.n == 2:
+            bounds.energy_bound(problem, root)
+        spare = kernels.make_state(state.out.shape[0], 4)  # the heap's kernels, on a heap of its own
+        kernels.push(spare, root, 0.0, 0.0, 0.0)
+        kernels.pop(spare, root)
+        kernels._keep(spare, 0.0, 0.0)
+        kernels._incumbent_bar(spare)
+    _warmup.wait("judge")
+
+
 class Deadline:
-    """When to stop, and a check for interrupts between compiled bursts."""
+    """When to stop (a time limit on the search's work: compiling kernels does not count)."""
 
     def __init__(self, seconds: float) -> None:
-        self.t0 = time.perf_counter()
+        self.t0 = work_clock()
         self.end = math.inf if seconds <= 0 else self.t0 + seconds
 
     def left(self) -> float:
-        return self.end - time.perf_counter()
+        return self.end - work_clock()
 
     def elapsed(self) -> float:
-        return time.perf_counter() - self.t0
+        """Seconds since the start, not counting numba compiling kernels (see vacfix._jit.work_clock)."""
+        return work_clock() - self.t0
 
 
 def _bound(state: kernels.State) -> float:
@@ -205,6 +228,7 @@ def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say
     The work budget counts the tuples popped from the heap, so a search stopped by it ends at the
     same point on any machine (the time limit does not: it is checked between chunks whose size
     adapts to the speed of the kernel)."""
+    _warmup.wait("leaves")
     steps = 2000
     start = int(state.ist[kernels.POPPED])
     last_report = time.perf_counter()
@@ -284,6 +308,7 @@ def search(
     everything = np.arange(c, dtype=np.int64)
     problem, order = _problem(space, judge, n, everything)
     state = kernels.make_state(judge.loads.n_cases, HEAP_START)
+    _ready_to_start(problem, state)
     if seed and c > 60:
         _seed(space, judge, n, problem, state, order, deadline)
     kernels.start(problem, state)
@@ -355,4 +380,5 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
     ptr = np.zeros(c + 1, dtype=np.int64)
     ptr[1:] = np.cumsum([len(x) for x in lists])
     nbr = np.fromiter((j for x in lists for j in sorted(x)), dtype=np.int64, count=int(ptr[-1]))
+    _warmup.wait("refine")
     kernels.refine(problem, state, ptr, nbr, 20)
