@@ -1,4 +1,4 @@
-"""The first run's warm-up child (vacfix._warmup) and the time limit's work clock (vacfix._jit)."""
+"""The first run's warm-up child (vacfix._warmup, vacfix._warmup_child) and the time limit's work clock (vacfix._jit)."""
 
 from __future__ import annotations
 
@@ -58,9 +58,12 @@ def test_the_child_compiles_what_a_search_then_loads(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "VACFIX_WARMUP": "0"}
     markers = tmp_path / "markers"
     markers.mkdir()
-    done = subprocess.run([sys.executable, "-m", "vacfix._warmup", str(markers)], env=env, capture_output=True, timeout=900)
+    probe = [sys.executable, "-c", "from vacfix._warmup_child import cache_is_warm; print(cache_is_warm())"]
+    assert subprocess.run(probe, env=env, capture_output=True, text=True, timeout=300).stdout.strip() == "False"
+    done = subprocess.run([sys.executable, "-m", "vacfix._warmup_child", str(markers)], env=env, capture_output=True, timeout=900)
     assert done.returncode == 0
     assert sorted(p.name for p in markers.iterdir()) == sorted(_warmup.PHASES)
+    assert subprocess.run(probe, env=env, capture_output=True, text=True, timeout=300).stdout.strip() == "True"  # no second child
     tests = os.path.dirname(os.path.abspath(__file__))
     run = subprocess.run([sys.executable, "-c", _LOADER, tests], env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-2000:]

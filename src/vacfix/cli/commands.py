@@ -120,9 +120,10 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     sweep_check(args, len(inp.screws.screws))
     check_sizes_early(mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
-        from vacfix import _warmup
+        from vacfix import _warmup, _warmup_child
 
-        _warmup.start()  # a first run compiles the search's kernels on both cores
+        if _warmup.enabled() and not _warmup_child.cache_is_warm():
+            _warmup.start()  # a first run compiles the search's kernels on both cores
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con)
         result, rob = make_plans(args, part, inp, cfg, access, uset, con)
