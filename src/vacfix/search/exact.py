@@ -36,7 +36,7 @@ from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.search import bounds, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
-from vacfix.search.groups import compliance_groups, lattice, medoids, node_min, pairs
+from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
 from vacfix.search.tree import build_tree
 
 Progress = Callable[[str], None]
@@ -130,8 +130,9 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         prm = kp.vector()
         k, h = candidate_matrices(pts, nrm, space.com, kp)
         mat, wmap = k[tree.order], h[tree.order]
-        node_mat, node_wmap = k[rep], h[rep]
-        node_geo = compliance_groups(tree, pts, nrm, rep, kp, space.com)
+        rep_pts, rep_nrm = centres(tree, nrm)
+        node_mat, node_wmap = candidate_matrices(rep_pts, rep_nrm, space.com, kp)
+        node_geo = compliance_groups(tree, pts, nrm, rep_pts, rep_nrm, kp, space.com)
         geo0 = exact_geo(pts[tree.order], space.com)
         w0, w1 = scale_loads(loads.w0, kp.ell), scale_loads(loads.w1, kp.ell)
         k_trans = max(kp.k_normal, kp.k_tangential)

@@ -1,7 +1,8 @@
 """The exact search's groups: what each k-d tree node's members share, for the bounds.
 
-Per node of :func:`vacfix.search.tree.build_tree`: its representative member
-(:func:`medoids`), how far the members stray from it (:func:`compliance_groups`
+Per node of :func:`vacfix.search.tree.build_tree`: its representative (a
+virtual cup at the centre of its box for the compliance judge, :func:`centres`;
+the member nearest it for the point judge, :func:`medoids`), how far the members stray from it (:func:`compliance_groups`
 for the compliance judge, :func:`node_min` for a smallest member value), and
 the coarse lattice the seed search starts from (:func:`lattice`).
 """
@@ -33,19 +34,31 @@ def medoids(tree: Tree, pts: NDArray[np.float64]) -> NDArray[np.int64]:
     return np.asarray(member[first][starts], dtype=np.int64)
 
 
-def compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep: NDArray[np.int64],
-                      kp: ComplianceParams, com: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M, 5) per node: (dr, alpha, dq) of its members against its representative and the range of
-    their levers com_z - z (see judge_cases).
+def centres(tree: Tree, nrm: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per node, a virtual representative cup: the centre of its box and its members' mean normal, (M, 3) each.
+
+    It is nearer to the farthest member than any member is (half the box's diagonal at most), and the
+    group bounds grow with that distance."""
+    node, member = pairs(tree)
+    centre = 0.5 * (tree.box[:, :3] + tree.box[:, 3:])
+    unit = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    mean = np.zeros((tree.n_nodes, 3))
+    np.add.at(mean, node, unit[member])
+    return centre, mean / np.linalg.norm(mean, axis=1, keepdims=True)
+
+
+def compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep_pts: NDArray[np.float64],
+                      rep_nrm: NDArray[np.float64], kp: ComplianceParams, com: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M, 5) per node: (dr, alpha, dq) of its members against its representative cup (rep_pts, rep_nrm:
+    (M, 3) each) and the range of their levers com_z - z (see judge_cases).
 
     dq is the relative change of a cup's stiffness when its normal turns by the angle between a
     member's and the representative's normals: with the stiffness isotropic in the tangent plane it
     depends on that angle only, through the 2 x 2 block of the plane holding both normals.
     """
     node, member = pairs(tree)
-    m = rep[node]
-    dr = np.linalg.norm(pts[member] - pts[m], axis=1)
-    n0 = nrm[m] / np.linalg.norm(nrm[m], axis=1, keepdims=True)
+    dr = np.linalg.norm(pts[member] - rep_pts[node], axis=1)
+    n0 = rep_nrm[node] / np.linalg.norm(rep_nrm[node], axis=1, keepdims=True)
     ni = nrm[member] / np.linalg.norm(nrm[member], axis=1, keepdims=True)
     ang = np.arccos(np.clip(np.einsum("ij,ij->i", ni, n0), -1.0, 1.0))
     c, s_ = np.cos(ang), np.sin(ang)

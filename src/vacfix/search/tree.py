@@ -2,10 +2,9 @@
 
 With the cell spacing rule the tree respects the cells: below the nodes
 that group whole cells, every node lies in one cell, so two modules can
-never be asked to share one. Each node stores its box, and for each judge a
-representative (the mean of its members' matrices) with the largest
-deviation of any member from it — what turns the exact judge into a bound
-over every configuration drawn from a group of nodes.
+never be asked to share one. Each node stores its box; the representatives
+and deviations that turn the exact judge into a bound over every
+configuration drawn from a group of nodes are in :mod:`vacfix.search.groups`.
 """
 
 from __future__ import annotations
