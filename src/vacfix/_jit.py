@@ -131,8 +131,28 @@ def work_clock() -> float:
 
 
 def jit(func: F) -> F:
-    """Compile ``func`` with numba (nopython, cached) if available."""
+    """Compile ``func`` with numba (nopython, cached) if available.
+
+    Called from another kernel with a constant argument (``tipping(..., True, bar)``, an offset
+    ``at=6``), numba would compile a copy specialised to that literal value, one per value: about
+    6 s of a first run's compiling. The kernels take such arguments as plain values instead (an int,
+    a bool), so each is compiled once for every caller."""
     if _njit is None:
         return func
-    return cast(F, _njit(cache=True, nogil=True)(func))
+    return cast(F, _plain_calls(_njit(cache=True, nogil=True)(func)))
+
+
+def _plain_calls(dispatcher: Any) -> Any:
+    """Type calls from other kernels with the arguments' plain types (numba's Literal[int](6) as int64)."""
+    from numba.core import types
+
+    resolve = getattr(dispatcher, "get_call_template", None)
+    if resolve is None:  # pragma: no cover - another numba: keep its own behaviour
+        return dispatcher
+
+    def get_call_template(args: Any, kws: Any) -> Any:
+        return resolve(tuple(types.unliteral(a) for a in args), {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = get_call_template
+    return dispatcher
 

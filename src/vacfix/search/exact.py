@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from contextlib import suppress
 from dataclasses import dataclass, field
 from itertools import combinations
 
@@ -34,6 +35,7 @@ from vacfix._jit import work_clock
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
+from vacfix.models.point_core import point_cases
 from vacfix.search import bounds, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
@@ -184,10 +186,14 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
 def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     """On a first run, wait for the warm-up child's judge kernels (see :mod:`vacfix._warmup`).
 
-    Meanwhile compile the parts of the group bound that the child does not: called here from
-    Python on the root tuple, with the same types as from the search's kernels."""
+    Meanwhile compile the parts of the exact judge and the group bound that the child does not:
+    called here from Python (on the root tuple), with the same types as from the search's kernels."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
+        # The point judge first: the child's exact judge calls it last, and finds it in the cache.
+        with np.errstate(all="ignore"), suppress(ArithmeticError):
+            point_cases(problem.cols, np.arange(problem.n, dtype=np.int64), problem.zero1, problem.w0, problem.w1, state.order,
+                        float(problem.prm[0]), -math.inf, out=state.out, record=False, f_out=problem.dummy3)
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
         bounds.node_boxes(problem, state, root)

@@ -317,11 +317,11 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
     return STEPS
 
 
-@jit
 def start(p: Problem, s: State) -> None:
-    """Seed the heap with the root tuple (root repeated n times)."""
-    nodes = np.zeros(4, dtype=np.int64)
-    offer(p, s, nodes)
+    """Seed the heap with the root tuple (root repeated n times).
+
+    Plain Python: a compiled wrapper would compile the whole bound a second time."""
+    offer(p, s, np.zeros(4, dtype=np.int64))
 
 
 @jit
