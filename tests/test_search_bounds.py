@@ -89,3 +89,36 @@ def test_a_group_bound_is_never_below_any_of_its_configurations(seed: int, sprea
         tight += bool(math.isfinite(alone) and alone < 2 * best + 1.0)
     assert checked >= 20
     assert tight >= 1  # some bounds are close enough to their groups' best to mean something
+
+
+def _translated(seed: int, spread: float) -> tuple[SearchSpace, Judge]:
+    """Three clusters of four cups that differ only by where they sit (same normals, same height), spread (mm) apart."""
+    space, judge = _clustered(seed, 0.0, 0.0)
+    rng = np.random.default_rng(100 + seed)
+    pts = space.points.copy()
+    nrm = space.normals.copy()
+    for c in range(3):
+        rows = slice(4 * c, 4 * c + 4)
+        pts[rows, 2] = pts[4 * c, 2]
+        nrm[rows] = nrm[4 * c]
+        pts[rows, :2] = pts[4 * c, :2] + rng.uniform(-spread, spread, (4, 2))
+    return SearchSpace(pts, nrm, space.cells, space.com, space.radius, "disks", "none", 60.0, math.inf), judge
+
+
+def test_group_bounds_over_small_offsets_are_close_to_the_best_member() -> None:
+    """Cups a millimetre apart change the forces by a few per cent, and so may the bound: the offsets are
+    treated to first order, exactly (an energy norm of the whole change gave a median 11 % here, 4 % now)."""
+    slack = []
+    for seed in range(16):
+        space, judge = _translated(seed, 1.0)
+        p, _ = exact._problem(space, judge, 3, np.arange(space.points.shape[0]))
+        state = kernels.make_state(judge.loads.n_cases, 64)
+        leaves = [a for a in range(p.lo.shape[0]) if p.left[a] < 0 and p.hi[a] - p.lo[a] > 1]
+        for nodes in itertools.combinations(leaves, 3):
+            best = max(kernels._judge_exact(p, state, pos, -math.inf) for pos in _members(p, nodes))
+            alone = _group_judge(p, nodes)
+            assert alone >= best * (1 - 1e-9) - 1e-9
+            if math.isfinite(best) and best > 1.0:
+                slack.append(alone / best - 1.0)
+    assert len(slack) >= 10
+    assert float(np.median(slack)) < 0.06, sorted(slack)

@@ -26,8 +26,11 @@ forces (:func:`_twist_error`), and each cup's wrench within the bounds of
 :func:`_cup_errors` (its bending and torsion through the part's rotation,
 its peel and slide slack each through one dual norm). The limits are then
 evaluated with every coefficient moved to its most favourable value: an
-upper bound. ``tests/test_search_bounds.py`` checks it against the exact
-judge of every member configuration.
+upper bound. Where those energy-norm bounds are loose (members that differ
+mostly by where they sit), :func:`_first_order` bounds the same errors from
+the change linear in the cups' offsets, solved exactly, plus a second-order
+remainder; each error is the smaller of the two. ``tests/test_search_bounds.py``
+checks the bound against the exact judge of every member configuration.
 """
 
 from __future__ import annotations
