@@ -27,7 +27,7 @@ forces (:func:`_twist_error`), and each cup's wrench within the bounds of
 its peel and slide slack each through one dual norm). The limits are then
 evaluated with every coefficient moved to its most favourable value: an
 upper bound. Where those energy-norm bounds are loose (members that differ
-mostly by where they sit), :func:`_first_order` bounds the same errors from
+mostly by where they sit), :func:`vacfix.models.offsets.first_order` bounds the same errors from
 the change linear in the cups' offsets, solved exactly, plus a second-order
 remainder; each error is the smaller of the two. ``tests/test_search_bounds.py``
 checks the bound against the exact judge of every member configuration.
@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from vacfix._jit import jit
 from vacfix.models.limits import INF, cone_exit, linear_exit
 from vacfix.models.linalg import inverse_spd, norm
+from vacfix.models.offsets import first_order
 from vacfix.models.softening import case_eta, cups_eta, lever_range, soft_solve, softening
 
 LIMITS: tuple[str, ...] = ("", "pull-off", "peel", "slide", "twist", "moves", "tilts")
@@ -167,194 +168,6 @@ def _twist_error(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np
 
 
 @jit
-def _lambda(prm: NDArray[np.float64], i: int) -> float:
-    """Entry i of the diagonal L with K_j = h_j^T L h_j (the cup's compliance in the core's units)."""
-    ell, k_t, k_n, k_b, k_tau = prm[4], prm[7], prm[8], prm[9], prm[10]
-    if i < 2:
-        return 1.0 / k_t
-    if i == 2:
-        return 1.0 / k_n
-    return ell * ell / (k_b if i < 5 else k_tau)
-
-
-@jit
-def _sensitivity(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64],
-                 u: NDArray[np.float64], cw: NDArray[np.float64], at: int, prm: NDArray[np.float64], weight: float,
-                 v: NDArray[np.float64], tmp: NDArray[np.float64]) -> None:
-    """The twist's first-order change with the cups' positions: v[18 k + 3 i + c] = (K_s^-1 B_k)[i, c].
-
-    Moving cup k by delta (mm) changes the softened stiffness by B_k delta applied to u, to first order:
-    the transport T^T K_k T - K_k ~ E^T K_k + K_k E (E u = (theta x delta, 0); E^T moves the cup's force
-    f_k's moment by delta x f_k) and gravity's softening through the lever (delta_z). The twist then
-    changes by -K_s^-1 B_k delta. cw holds the cups' wrenches under u (see _twist_error).
-    """
-    ell = prm[4]
-    n = sel.shape[0]
-    th0, th1, th2 = u[3] / ell, u[4] / ell, u[5] / ell
-    col = tmp[0:6]
-    z = tmp[6:12]
-    out = tmp[12:18]
-    for k in range(n):
-        m = sel[k]
-        a = cw[12 * k + at : 12 * k + at + 6]
-        # f_k = (K_k u)[0:3] = -(h^T L a)[0:3]
-        f0, f1, f2 = 0.0, 0.0, 0.0
-        for i in range(6):
-            la = _lambda(prm, i) * a[i]
-            f0 -= h[m, i, 0] * la
-            f1 -= h[m, i, 1] * la
-            f2 -= h[m, i, 2] * la
-        for c in range(3):
-            # P(u) e_c = theta x e_c
-            if c == 0:
-                t0, t1, t2 = 0.0, th2, -th1
-            elif c == 1:
-                t0, t1, t2 = -th2, 0.0, th0
-            else:
-                t0, t1, t2 = th1, -th0, 0.0
-            for i in range(6):
-                z[i] = _lambda(prm, i) * (h[m, i, 0] * t0 + h[m, i, 1] * t1 + h[m, i, 2] * t2)
-            for i in range(6):
-                t = 0.0
-                for q in range(6):
-                    t += h[m, q, i] * z[q]
-                col[i] = t
-            # E^T (K_k u): the moment of f_k about the offset, e_c x f_k / ell
-            if c == 0:
-                col[4] -= f2 / ell
-                col[5] += f1 / ell
-            elif c == 1:
-                col[3] += f2 / ell
-                col[5] -= f0 / ell
-            else:
-                col[3] -= f1 / ell
-                col[4] += f0 / ell
-                # gravity's softening: sigma' - sigma = -weight delta_z / (n ell^2), times -E u
-                col[3] += weight * u[3] / (n * ell * ell)
-                col[4] += weight * u[4] / (n * ell * ell)
-            soft_solve(kinv, sig, minv, col, out)
-            en = 0.0
-            for i in range(6):
-                v[18 * k + 3 * i + c] = out[i]
-                en += out[i] * col[i]
-            tmp[18 + 3 * k + c] = en  # B^T K^-1 B's diagonal, for |v|_K
-
-
-@jit
-def _first_order(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64],
-                 geo: NDArray[np.float64], u: NDArray[np.float64], cw: NDArray[np.float64], at: int, prm: NDArray[np.float64],
-                 bnd: NDArray[np.float64], weight: float, v: NDArray[np.float64], tmp: NDArray[np.float64],
-                 err: NDArray[np.float64]) -> tuple[float, float]:
-    """Error bounds on a group member's cup wrenches and twist, to first order in the cups' offsets.
-
-    The bounds of _twist_error and _cup_errors turn the whole change of the stiffness into an energy
-    norm, which is loose when the members differ by their positions (the change then moves forces
-    between cups in a definite way). Here the change linear in the offsets delta_k (|delta_k| <= dr_k)
-    is computed exactly (:func:`_sensitivity`), and its largest effect on each output over the offsets
-    is sum_k dr_k |gradient_k|; what is left (u' - u + v_lin = r, second order in the offsets, or
-    first order in the normals' turn) is bounded in the energy norm:
-
-        |r|_K <= (eta |v_lin|_K + |D_rest u|_*) / (1 - eta),
-
-    with eta the Loewner bound of the group (bnd[0]) and D_rest = sum_j T_j^T Q_j T_j + E_j^T K_j E_j
-    (Q_j the turn of cup j's normal, within dq_j of its stiffness). Writes err[6 j : 6 j + 6] =
-    (T, N, M, tau, peel slack, slide slack) for cup j as _cup_errors does, and returns lower-bound
-    deductions (translation, rotation in rad) of the twist's norms. The representative's lever must be
-    the centre of its members' (the box centre of vacfix.search.groups.centres).
-    """
-    ell, k_t, k_n, k_b, k_tau = prm[4], prm[7], prm[8], prm[9], prm[10]
-    mu, r = prm[1], prm[2]
-    s_peel, q_tw = prm[3] / ell, ell / r
-    eta, c_rot, c_trans, sig_c = bnd[0], bnd[1], bnd[2], bnd[3]
-    n = sel.shape[0]
-    k_max = max(k_t, k_n)
-    k_min = min(k_t, k_n)
-    _sensitivity(kinv, sig, minv, h, sel, u, cw, at, prm, weight, v, tmp)
-    th = norm(u, 3, 6) / ell
-    th0, th1, th2 = u[3] / ell, u[4] / ell, u[5] / ell
-    vk, lin_t, lin_r = 0.0, 0.0, 0.0
-    for k in range(n):
-        dr = geo[sel[k], 0]
-        vk += dr * math.sqrt(max(tmp[18 + 3 * k] + tmp[19 + 3 * k] + tmp[20 + 3 * k], 0.0))
-        a2, b2 = 0.0, 0.0
-        for i in range(6):
-            for c in range(3):
-                x = v[18 * k + 3 * i + c]
-                if i < 3:
-                    a2 += x * x
-                else:
-                    b2 += x * x
-        lin_t += dr * math.sqrt(a2)
-        lin_r += dr * math.sqrt(b2) / ell
-    # |D_rest u|_*: sum_j dq_j |T x|_j |T u|_j + |E x|_j |E u|_j, Cauchy-Schwarz over the cups
-    g = math.sqrt(1.0 + max(sig_c, 0.0) * c_rot * ell * ell)
-    sq, lin = 0.0, 0.0
-    for j in range(n):
-        dr, dq = geo[sel[j], 0], geo[sel[j], 2]
-        a = cw[12 * j + at : 12 * j + at + 6]
-        energy = 0.0
-        for i in range(6):
-            energy += _lambda(prm, i) * a[i] * a[i]
-        ups = math.sqrt(k_max) * dr * th
-        aj = math.sqrt(k_max * c_rot) * dr
-        uj = math.sqrt(max(energy, 0.0)) + ups
-        sq += (dq * uj) ** 2
-        lin += dq * uj * aj + aj * ups
-    rho = (eta * vk + g * math.sqrt(sq) + lin) / (1.0 - eta)
-    big_th = lin_r + math.sqrt(c_rot) * rho  # the rotation of u' - u (rad)
-    d_all = g * (vk + rho)  # |u' - u|_j for any cup j
-    for j in range(n):
-        m = sel[j]
-        dr, alpha = geo[m, 0], geo[m, 1]
-        a = cw[12 * j + at : 12 * j + at + 6]
-        lt, ln_, lm, ltau = 0.0, 0.0, 0.0, 0.0
-        for k in range(n):
-            drk = geo[sel[k], 0]
-            if drk == 0.0:
-                continue
-            gt, gn, gm, gtau = 0.0, 0.0, 0.0, 0.0
-            for c in range(3):
-                if j == k:
-                    if c == 0:
-                        t0, t1, t2 = 0.0, th2, -th1
-                    elif c == 1:
-                        t0, t1, t2 = -th2, 0.0, th0
-                    else:
-                        t0, t1, t2 = th1, -th0, 0.0
-                for i in range(6):
-                    x = 0.0
-                    for q in range(6):
-                        x += h[m, i, q] * v[18 * k + 3 * q + c]
-                    if j == k:
-                        x -= h[m, i, 0] * t0 + h[m, i, 1] * t1 + h[m, i, 2] * t2
-                    if i < 2:
-                        gt += x * x
-                    elif i == 2:
-                        gn += x * x
-                    elif i < 5:
-                        gm += x * x
-                    else:
-                        gtau += x * x
-            lt += drk * math.sqrt(gt)
-            ln_ += drk * math.sqrt(gn)
-            lm += drk * math.sqrt(gm)
-            ltau += drk * math.sqrt(gtau)
-        # the cup's local displacement under u (from its wrench) for the normal's turn
-        disp = math.sqrt((a[0] / k_t) ** 2 + (a[1] / k_t) ** 2 + (a[2] / k_n) ** 2)
-        move = d_all / math.sqrt(k_min) + dr * big_th  # translation of T (u' - u) at the cup
-        rest = g * rho  # |r|_j
-        e = err[6 * j : 6 * j + 6]
-        e[0] = lt + math.sqrt(k_t) * rest + k_t * dr * big_th + k_t * alpha * (move + disp)
-        e[1] = ln_ + math.sqrt(k_n) * rest + k_n * dr * big_th + k_n * alpha * (move + disp)
-        turn = math.sqrt(c_rot) * rho
-        e[2] = lm + (min(math.sqrt(k_b) * rest, k_b * turn) + k_b * alpha * (big_th + th)) / ell
-        e[3] = ltau + (min(math.sqrt(k_tau) * rest, k_tau * turn) + k_tau * alpha * (big_th + th)) / ell
-        e[4] = s_peel * e[1] + e[2]
-        e[5] = mu * e[1] + e[0] + q_tw * e[3]
-    return lin_t + math.sqrt(c_trans) * rho, big_th
-
-
-@jit
 def _cup_wrench(h: NDArray[np.float64], m: int, u: NDArray[np.float64], a: NDArray[np.float64]) -> None:
     """a = -h[m] u: the cup's scaled local wrench on the part."""
     for i in range(6):
@@ -402,7 +215,7 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
     """(exit press, limit code, cup) of one load case, its twists in scratch[0:12]. bnd = (eta, c_rot, c_trans, sigma, energy
     growth, sigma's half-spread) from judge_cases.
 
-    For a group, the energy-norm bounds come first; the first-order ones (:func:`_first_order`, about as costly again) only
+    For a group, the energy-norm bounds come first; the first-order ones (:func:`vacfix.models.offsets.first_order`, about as costly again) only
     where they may change the answer: when the case is not already below ``bar`` and is below TIGHTEN times ``worst``, the
     smallest exit of the cases before it. Either bound is valid, so the result is an upper bound whichever is used."""
     ell = prm[4]
@@ -444,9 +257,10 @@ def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[n
         return best, code, cup
     # the first-order bounds, per cup, at scratch[300:324] (zero press) and [324:348] (per newton)
     weight = -w0[2]
-    _first_order(kinv, sig, minv, h, sel, geo, u0, cw, 0, prm, bnd, weight, scratch[192:264], scratch[264:300], scratch[300:324])
-    ft1, fr1 = _first_order(kinv, sig, minv, h, sel, geo, u1, cw, 6, prm, bnd, weight, scratch[192:264], scratch[264:300],
-                            scratch[324:348])
+    v, tmp = scratch[192:264], scratch[264:300]
+    first_order(kinv, sig, minv, h, sel, geo, u0, cw, at=0, prm=prm, bnd=bnd, weight=weight, v=v, tmp=tmp, err=scratch[300:324])
+    ft1, fr1 = first_order(kinv, sig, minv, h, sel, geo, u1, cw, at=6, prm=prm, bnd=bnd, weight=weight, v=v, tmp=tmp,
+                           err=scratch[324:348])
     for j in range(n):
         for i in range(6):
             err[12 * j + i] = min(err[12 * j + i], scratch[300 + 6 * j + i])
