@@ -234,6 +234,9 @@ def section_plan(quick: bool, results: dict[str, Any]) -> list[str]:
              "| part | profile | time limit s | candidates | plan s | search 2P s | search 3P s | 3P proven | 3P gap N | plan holds | peak MB |",
              "|---|---|---:|---:|---:|---:|---:|---|---:|---|---:|"]
     rows = []
+    first = cases(quick)[0]
+    for profile in ("default", "paper"):  # compile every kernel first: these rows time planning, not compiling
+        run_child("plan", {**{k: first[k] for k in ("mesh", "screws", "units", "up", "mass")}, "profile": profile, "time_limit": 0.5})
     for case in cases(quick):
         for profile, limit in (("default", 3.0), ("default", PROOF_CAP_S), ("paper", 3.0), ("paper", PROOF_CAP_S)):
             if quick and limit == PROOF_CAP_S and case["name"] != "example":
