@@ -37,7 +37,7 @@ from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.models.point_core import point_cases
 from vacfix.search import bounds, kernels
-from vacfix.search.constraints import DISKS, OFFSETS
+from vacfix.search.constraints import DISKS, OFFSETS, margin_of
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
 from vacfix.search.tree import build_tree
 
@@ -194,6 +194,10 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         with np.errstate(all="ignore"), suppress(ArithmeticError):
             point_cases(problem.cols, np.arange(problem.n, dtype=np.int64), problem.zero1, problem.w0, problem.w1, state.order,
                         float(problem.prm[0]), -math.inf, out=state.out, record=False, f_out=problem.dummy3)
+        # and the first parts of scoring a configuration, before the child's leaves phase reaches them
+        first = np.arange(problem.n, dtype=np.int64)
+        margin_of(problem.com[:2], state.xy[: problem.n, :2], problem.radius, problem.hull_rule)
+        kernels._admissible(problem, first)
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
         bounds.node_boxes(problem, state, root)
