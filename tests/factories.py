@@ -46,6 +46,34 @@ def random_scene(seed: int, n_candidates: int = 14, n_screws: int = 3, tilt: flo
     return SceneCase(scene, loads, c[:, 0] * 1000 + c[:, 1], stroke)
 
 
+
+def clustered_scene(seed: int, clusters: int = 3, per_cluster: int = 5, spread: float = 3.0, tilt: float = 0.15,
+                    z_spread: float = 4.0) -> SceneCase:
+    """Candidates in a few tight clusters (spread mm): the search's groups then hold several cups each,
+    which is where its group bounds are tested (random_scene's candidates are mostly alone in theirs)."""
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(0, 2 * np.pi) + np.arange(clusters) * 2 * np.pi / clusters + rng.uniform(-0.3, 0.3, clusters)
+    centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(30, 70, (clusters, 1))
+    pts, nrm = [], []
+    for c in centres:
+        base = rng.normal(size=3) * tilt + [0, 0, 1]
+        for _ in range(per_cluster):
+            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, z_spread)])
+            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
+    pts_a = np.array(pts)
+    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    com = np.array([*rng.uniform(-10, 10, 2), rng.uniform(20, 50)])
+    n_screws = 3
+    scr = np.column_stack([rng.uniform(-60, 60, (n_screws, 2)), np.full(n_screws, 60.0)])
+    ax = rng.normal(size=(n_screws, 3)) * 0.2 + [0, 0, -1]
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    scene = ref.Scene(pts_a, nrm_a, com, rng.uniform(0.3, 1.2), scr, ax, rng.uniform(-100, 100, n_screws))
+    lc = ref.loads(scene)
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(n_screws), n_screws,
+                      np.linalg.norm(scr - com, axis=1))
+    return SceneCase(scene, loads, np.arange(pts_a.shape[0]), 50.0)
+
+
 def space_of(case: SceneCase, spacing: str = "cells", hull: str = "disks", base_side: float = 0.0) -> SearchSpace:
     s = case.scene
     return SearchSpace(s.points, s.normals, case.cells, s.com, CUP.radius, hull, spacing, 60.0, case.stroke, base_side)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from factories import judge_of, oracle, random_scene, space_of
+from factories import clustered_scene, judge_of, oracle, random_scene, space_of
 from vacfix.search.exact import search
 
 CASES = ([("compliance", 3, s) for s in range(40)] + [("compliance", 2, s) for s in range(20)] + [("compliance", 4, s) for s in range(8)]
@@ -75,3 +75,20 @@ def test_base_overlap_rule_equals_brute_force(seed: int) -> None:
     best, thr, _ = oracle(case, "compliance", 3, spacing="none", base_side=45.0)
     res = search(space_of(case, spacing="none", base_side=45.0), judge_of(case, "compliance"), 3)
     assert (res.config is None and best is None) or tuple(res.config) == best
+
+
+@pytest.mark.parametrize(("n", "seed", "spread", "tilt"), [(n, s, sp, t) for n in (2, 3) for s in range(4)
+                                                           for sp, t in ((1.0, 0.05), (3.0, 0.15), (6.0, 0.3))])
+def test_search_equals_brute_force_on_clustered_candidates(n: int, seed: int, spread: float, tilt: float) -> None:
+    """Cups in tight clusters: the search's groups hold several each, so it prunes on the group bounds
+    (first order in the offsets, or the energy norm) down to the leaves, and must still find brute force's best."""
+    case = clustered_scene(500 + seed, spread=spread, tilt=tilt)
+    best, thr, margin = oracle(case, "compliance", n, spacing="none")
+    res = search(space_of(case, spacing="none"), judge_of(case, "compliance"), n, seed=seed % 2 == 0)
+    assert res.proven
+    if best is None:
+        assert res.config is None
+        return
+    assert res.config is not None and tuple(res.config) == best
+    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
+    assert res.margin == pytest.approx(margin, abs=1e-5)
