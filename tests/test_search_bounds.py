@@ -122,3 +122,17 @@ def test_group_bounds_over_small_offsets_are_close_to_the_best_member() -> None:
                 slack.append(alone / best - 1.0)
     assert len(slack) >= 10
     assert float(np.median(slack)) < 0.06, sorted(slack)
+
+
+def test_node_representatives_are_box_centres_with_a_unit_normal_even_where_normals_cancel() -> None:
+    from vacfix.search.groups import centres
+    from vacfix.search.tree import build_tree
+
+    pts = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [50.0, 0.0, 0.0], [51.0, 1.0, 0.0]])
+    nrm = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.1, 1.0]])  # two walls facing each other
+    tree = build_tree(pts, None)
+    centre, normal = centres(tree, nrm)
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1.0)
+    for node in range(tree.n_nodes):
+        members = pts[tree.order[tree.lo[node] : tree.hi[node]]]
+        assert np.linalg.norm(members - centre[node], axis=1).max() <= 0.5 * tree.diam[node] + 1e-12

@@ -44,7 +44,10 @@ def centres(tree: Tree, nrm: NDArray[np.float64]) -> tuple[NDArray[np.float64], 
     unit = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
     mean = np.zeros((tree.n_nodes, 3))
     np.add.at(mean, node, unit[member])
-    return centre, mean / np.linalg.norm(mean, axis=1, keepdims=True)
+    length = np.linalg.norm(mean, axis=1, keepdims=True)
+    # Normals that cancel (walls facing each other, allowed with --theta 90) have no mean: take the first member's.
+    first = unit[tree.order[tree.lo]]
+    return centre, np.where(length > 1e-6 * (tree.hi - tree.lo)[:, None], mean / np.maximum(length, 1e-300), first)
 
 
 def compliance_groups(tree: Tree, pts: NDArray[np.float64], nrm: NDArray[np.float64], rep_pts: NDArray[np.float64],
