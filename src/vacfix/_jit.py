@@ -135,7 +135,7 @@ def jit(func: F) -> F:
 
     Called from another kernel with a constant argument (``tipping(..., True, bar)``, an offset
     ``at=6``), numba would compile a copy specialised to that literal value, one per value: about
-    6 s of a first run's compiling. The kernels take such arguments as plain values instead (an int,
+    3 s of a first run's compiling (measured on the demo). The kernels take such arguments as plain values instead (an int,
     a bool), so each is compiled once for every caller."""
     if _njit is None:
         return func

@@ -125,7 +125,6 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
     tree = build_tree(pts, cells)
     c = pts.shape[0]
     loads = judge.loads
-    rep = medoids(tree, pts)
     if judge.kind == "compliance":
         assert judge.compliance is not None
         kp = judge.compliance
@@ -142,6 +141,7 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
         cols_t = np.zeros((c, 6))
         node_cols = np.zeros((tree.n_nodes, 6))
     else:
+        rep = medoids(tree, pts)  # the point judge's representatives are members
         prm = np.zeros(11)
         prm[0] = judge.f_max
         cols = candidate_columns(pts, nrm, space.com)
@@ -190,12 +190,12 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     called here from Python (on the root tuple), with the same types as from the search's kernels."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
+        first = np.arange(problem.n, dtype=np.int64)
         # The point judge first: the child's exact judge calls it last, and finds it in the cache.
         with np.errstate(all="ignore"), suppress(ArithmeticError):
-            point_cases(problem.cols, np.arange(problem.n, dtype=np.int64), problem.zero1, problem.w0, problem.w1, state.order,
-                        float(problem.prm[0]), -math.inf, out=state.out, record=False, f_out=problem.dummy3)
+            point_cases(problem.cols, first, problem.zero1, problem.w0, problem.w1, state.order, float(problem.prm[0]), -math.inf,
+                        out=state.out, record=False, f_out=problem.dummy3)
         # and the first parts of scoring a configuration, before the child's leaves phase reaches them
-        first = np.arange(problem.n, dtype=np.int64)
         margin_of(problem.com[:2], state.xy[: problem.n, :2], problem.radius, problem.hull_rule)
         kernels._admissible(problem, first)
         bounds.tuple_feasible(problem, root)
