@@ -8,7 +8,8 @@ and the paper's point model). It
    and improves it by moving one module at a time to neighbouring
    candidates;
 2. runs the best-first branch and bound of :mod:`vacfix.search.kernels` over
-   node tuples of a k-d tree, in short compiled bursts, so that progress is
+   node tuples of a k-d tree, on two heaps side by side in short compiled
+   rounds (:mod:`vacfix.search.driver`), so that both cores work, progress is
    reported, the time limit holds and Ctrl-C is answered within a fraction
    of a second;
 3. returns the best configuration and a proven upper bound on the worst
@@ -20,8 +21,6 @@ and the paper's point model). It
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 from contextlib import suppress
 from dataclasses import dataclass, field
 from itertools import combinations
@@ -31,17 +30,20 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from vacfix import _warmup
-from vacfix._jit import work_clock
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.models.point_core import point_cases
-from vacfix.search import bounds, kernels
+from vacfix.search import bounds, driver, kernels
 from vacfix.search.constraints import DISKS, OFFSETS, margin_of
+from vacfix.search.driver import Deadline, Progress
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
+from vacfix.search.heap import transfer
 from vacfix.search.tree import build_tree
 
-Progress = Callable[[str], None]
+COUNTS = (("bounded", kernels.BOUNDED), ("pruned", kernels.PRUNED), ("leaf_groups", kernels.LEAVES), ("considered", kernels.CONFIGS),
+          ("scored", kernels.EVALUATED), ("expanded", kernels.POPPED))
+"""The search's counters as the outcome names them, summed over the driver's states."""
 
 HEAP_START = 1 << 18
 """Initial heap capacity (node tuples); it doubles when full."""
@@ -206,81 +208,10 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         spare = kernels.make_state(state.out.shape[0], 4)  # the heap's kernels, on a heap of its own
         kernels.push(spare, root, 0.0, 0.0, 0.0)
         kernels.pop(spare, root)
+        transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)  # the driver's balancing
         kernels._keep(spare, 0.0, 0.0)
         kernels._incumbent_bar(spare)
     _warmup.wait("judge")
-
-
-class Deadline:
-    """When to stop (a time limit on the search's work: compiling kernels does not count)."""
-
-    def __init__(self, seconds: float) -> None:
-        self.t0 = work_clock()
-        self.end = math.inf if seconds <= 0 else self.t0 + seconds
-
-    def left(self) -> float:
-        return self.end - work_clock()
-
-    def elapsed(self) -> float:
-        """Seconds since the start, not counting numba compiling kernels (see vacfix._jit.work_clock)."""
-        return work_clock() - self.t0
-
-
-def _bound(state: kernels.State) -> float:
-    """The proven bound on any configuration's worst press: the incumbent's or the best node left."""
-    best = float(state.inc_key[0]) if state.ist[kernels.FOUND] else -math.inf
-    return max(best, float(state.heap_key[0, 0])) if state.ist[kernels.SIZE] else best
-
-
-def _run(problem: kernels.Problem, state: kernels.State, deadline: Deadline, say: Progress | None, label: str,
-         max_expansions: int | None = None, decided_below: float | None = None) -> tuple[kernels.State, bool]:
-    """Expand until proven, out of time or out of work; returns the state and whether the proof is complete.
-
-    The work budget counts the tuples popped from the heap, so a search stopped by it ends at the
-    same point on any machine (the time limit does not: it is checked between chunks whose size
-    adapts to the speed of the kernel)."""
-    _warmup.wait("leaves")
-    steps = 2000
-    start = int(state.ist[kernels.POPPED])
-    last_report = time.perf_counter()
-    while True:
-        if max_expansions is not None:
-            left = max_expansions - (int(state.ist[kernels.POPPED]) - start)
-            if left <= 0:
-                return state, False
-            steps = min(steps, left)
-        t = time.perf_counter()
-        status = kernels.expand(problem, state, steps)
-        dt = time.perf_counter() - t
-        if status == kernels.DONE:
-            return state, True
-        if status == kernels.FULL:
-            state = kernels.grow(state, 2 * state.heap_nodes.shape[0])
-        elif dt < 0.05:
-            steps = min(steps * 2, 1 << 22)
-        elif dt > 0.2:
-            steps = max(steps // 2, 100)
-        if deadline.left() <= 0:
-            return state, False
-        if decided_below is not None and _bound(state) < decided_below:
-            return state, False
-        if say is not None and time.perf_counter() - last_report > 1.0:
-            last_report = time.perf_counter()
-            say(_progress_line(label, state, deadline))
-
-
-def _progress_line(label: str, state: kernels.State, deadline: Deadline) -> str:
-    best = state.inc_key[0] if state.ist[kernels.FOUND] else -math.inf
-    top = state.heap_key[0, 0] if state.ist[kernels.SIZE] else best
-    bound = max(best, top)
-    return (f"{label}: best {_fmt(best)} N, bound {_fmt(bound)} N"
-            + (f" (gap {_fmt(bound - best)} N)" if math.isfinite(best) and math.isfinite(bound) else "")
-            + f"; {int(state.ist[kernels.BOUNDED]):,} groups bounded, {int(state.ist[kernels.EVALUATED]):,} configurations scored, "
-            f"{deadline.elapsed():.1f} s")
-
-
-def _fmt(x: float) -> str:
-    return "none" if x == -math.inf else ("unbounded" if x == math.inf else f"{x:.2f}")
 
 
 def search(
@@ -323,23 +254,15 @@ def search(
     if seed and c > 60:
         _seed(space, judge, n, problem, state, order, deadline)
     kernels.start(problem, state)
-    state, proven = _run(problem, state, deadline, progress, label, max_expansions, decided_below)
+    states, proven = driver.run(problem, driver.spawn(state), deadline, progress, label, max_expansions, decided_below)
+    state = states[0]  # every state holds the best incumbent
     found = bool(state.ist[kernels.FOUND])
-    counts = {
-        "bounded": int(state.ist[kernels.BOUNDED]),
-        "pruned": int(state.ist[kernels.PRUNED]),
-        "leaf_groups": int(state.ist[kernels.LEAVES]),
-        "considered": int(state.ist[kernels.CONFIGS]),
-        "scored": int(state.ist[kernels.EVALUATED]),
-        "expanded": int(state.ist[kernels.POPPED]),
-    }
+    counts = {name: driver.total(states, field) for name, field in COUNTS}
     if not found:
         return SearchOutcome(n, None, -math.inf, -math.inf, -math.inf if proven else math.inf, proven, deadline.elapsed(), counts)
     config = np.sort(state.inc_ids[:n].copy())
     worst, margin = float(state.inc_key[0]), float(state.inc_key[1])
-    bound = worst
-    if not proven and state.ist[kernels.SIZE] > 0:
-        bound = max(worst, float(state.heap_key[0, 0]))
+    bound = worst if proven else driver.bound(states)
     return SearchOutcome(n, config, worst, margin, bound, proven, deadline.elapsed(), counts)
 
 
@@ -376,7 +299,8 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
         sub_state = kernels.make_state(judge.loads.n_cases, 1 << 16)
         kernels.start(sub_problem, sub_state)
         # A fixed amount of work, so that the first incumbent does not depend on the machine's speed.
-        sub_state, _ = _run(sub_problem, sub_state, Deadline(0.0), None, "seed", max_expansions=SEED_EXPANSIONS)
+        sub_states, _ = driver.run(sub_problem, driver.spawn(sub_state), Deadline(0.0), None, "seed", max_expansions=SEED_EXPANSIONS)
+        sub_state = sub_states[0]
         if sub_state.ist[kernels.FOUND]:
             kernels.consider(problem, state, _positions(order)[sub_state.inc_ids[:n]])
     if not state.ist[kernels.FOUND]:

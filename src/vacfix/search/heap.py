@@ -79,13 +79,18 @@ def _swap(s: State, a: int, b: int) -> None:
 @jit
 def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float) -> None:
     """Add a tuple (the caller checked the capacity)."""
+    _place(s, nodes, ub, ubm, ubm if math.isfinite(ub) else -size)
+
+
+@jit
+def _place(s: State, nodes: NDArray[np.int64], k0: float, k1: float, k2: float) -> None:
     i = s.ist[SIZE]
     s.ist[SIZE] = i + 1
     for j in range(4):
         s.heap_nodes[i, j] = nodes[j]
-    s.heap_key[i, 0] = ub
-    s.heap_key[i, 1] = ubm
-    s.heap_key[i, 2] = ubm if math.isfinite(ub) else -size
+    s.heap_key[i, 0] = k0
+    s.heap_key[i, 1] = k1
+    s.heap_key[i, 2] = k2
     while i > 0:
         parent = (i - 1) // 2
         if not _above(s.heap_key, i, parent):
@@ -117,6 +122,15 @@ def pop(s: State, nodes: NDArray[np.int64]) -> None:
         _swap(s, i, top)
         i = top
 
+
+@jit
+def transfer(src: State, dst: State, count: int) -> None:
+    """Move src's best ``count`` tuples, keys and all, to dst (the caller checked dst's capacity)."""
+    nodes = np.empty(4, dtype=np.int64)
+    for _ in range(min(count, src.ist[SIZE])):
+        k0, k1, k2 = src.heap_key[0, 0], src.heap_key[0, 1], src.heap_key[0, 2]
+        pop(src, nodes)
+        _place(dst, nodes, k0, k1, k2)
 
 
 

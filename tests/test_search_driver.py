@@ -1,0 +1,119 @@
+"""The search's driver: heaps expanded side by side give the single heap's answer, the same every run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from factories import clustered_scene, judge_of, oracle, random_scene, space_of
+from vacfix.search import driver, kernels
+from vacfix.search.exact import search
+from vacfix.search.heap import make_state, pop, push, transfer
+
+
+@pytest.fixture
+def short_rounds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Rounds of a few tuples, so that small scenes meet, share and balance many times."""
+    monkeypatch.setattr(driver, "ROUND", 3)
+
+
+CASES = ([("compliance", n, s) for n in (2, 3, 4) for s in range(6)] + [("point", n, s) for n in (2, 3) for s in range(4)])
+
+
+@pytest.mark.parametrize(("kind", "n", "seed"), CASES)
+def test_heaps_side_by_side_equal_brute_force(short_rounds: None, kind: str, n: int, seed: int) -> None:
+    size = {2: 14, 3: 11, 4: 9}[n]
+    case = random_scene(5100 * n + seed, n_candidates=size, n_screws=3)
+    best, thr, margin = oracle(case, kind, n)
+    res = search(space_of(case), judge_of(case, kind), n, seed=False)
+    assert res.proven
+    if best is None:
+        assert res.config is None
+        return
+    assert tuple(res.config) == best
+    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
+    assert res.margin == pytest.approx(margin, abs=1e-5)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_heaps_side_by_side_equal_brute_force_on_clustered_candidates(short_rounds: None, seed: int) -> None:
+    case = clustered_scene(9300 + seed, spread=2.0, tilt=0.2)
+    best, thr, _ = oracle(case, "compliance", 3)
+    res = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    assert res.proven and best is not None and res.config is not None
+    assert tuple(res.config) == best
+    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6)
+
+
+@pytest.mark.parametrize("budget", [2, 7, 25])
+def test_a_budget_stops_at_the_same_point_every_run_and_bounds_the_optimum(short_rounds: None, budget: int) -> None:
+    case = random_scene(5300 + budget, n_candidates=12, n_screws=3)
+    best, thr, _ = oracle(case, "compliance", 3)
+    runs = [search(space_of(case), judge_of(case, "compliance"), 3, seed=False, max_expansions=budget) for _ in range(3)]
+    first = runs[0]
+    for res in runs[1:]:
+        assert res.counts == first.counts
+        assert res.bound == first.bound and res.worst == first.worst
+        assert (res.config is None) == (first.config is None)
+        if res.config is not None:
+            assert tuple(res.config) == tuple(first.config)
+    assert first.counts["expanded"] <= budget + driver.WORKERS - 1
+    if best is not None:
+        assert first.bound >= thr - 1e-6
+
+
+def test_the_second_heap_takes_work_and_the_counts_repeat(short_rounds: None, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a scene large enough to split, both heaps expand tuples, and two runs count the same."""
+    case = random_scene(5400, n_candidates=40, n_screws=3)
+    states_seen: list[list[int]] = []
+    real_round = driver._round
+
+    def spy(problem: kernels.Problem, states: list[kernels.State], steps: int) -> list[kernels.State]:
+        out = real_round(problem, states, steps)
+        states_seen.append([int(s.ist[kernels.POPPED]) for s in out])
+        return out
+
+    monkeypatch.setattr(driver, "_round", spy)
+    a = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    monkeypatch.setattr(driver, "_round", real_round)
+    b = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    assert a.proven and b.proven
+    assert min(states_seen[-1]) > 0  # every heap did some of the work
+    assert a.counts == b.counts
+    assert tuple(a.config) == tuple(b.config)
+
+
+def test_transfer_moves_the_best_tuples_with_their_keys() -> None:
+    rng = np.random.default_rng(3)
+    src, dst = make_state(1, 64), make_state(1, 64)
+    keys = rng.uniform(0, 10, 40)
+    for k, key in enumerate(keys):
+        push(src, np.array([k, 0, 0, 0]), float(key), float(-key), 1.0)
+    push(dst, np.array([99, 0, 0, 0]), 5.0, -5.0, 1.0)
+    transfer(src, dst, 10)
+    assert src.ist[kernels.SIZE] == 30 and dst.ist[kernels.SIZE] == 11
+    nodes = np.zeros(4, dtype=np.int64)
+    moved = []
+    while dst.ist[kernels.SIZE]:
+        key, margin = float(dst.heap_key[0, 0]), float(dst.heap_key[0, 1])
+        pop(dst, nodes)
+        moved.append(int(nodes[0]))
+        assert margin == -key  # its keys came with it
+        if nodes[0] != 99:
+            assert key == keys[nodes[0]]
+    top10 = set(np.argsort(-keys)[:10].tolist())
+    assert set(moved) - {99} == top10
+    assert float(src.heap_key[0, 0]) == pytest.approx(np.sort(keys)[-11])  # src keeps the rest, best first
+
+
+def test_balance_gives_an_empty_heap_half_of_a_full_one() -> None:
+    states = driver.spawn(make_state(1, 16))
+    for k in range(12):
+        push(states[0], np.array([k, 0, 0, 0]), float(k), 0.0, 1.0)
+    states = driver._balance(states)
+    assert [int(s.ist[kernels.SIZE]) for s in states] == [6, 6]
+    assert float(states[1].heap_key[0, 0]) == 11.0  # the best tuples went over
+    assert driver.bound(states) == 11.0
+    assert driver._balance(states)[0].ist[kernels.SIZE] == 6  # balanced: nothing moves
