@@ -117,3 +117,14 @@ def test_balance_gives_an_empty_heap_half_of_a_full_one() -> None:
     assert float(states[1].heap_key[0, 0]) == 11.0  # the best tuples went over
     assert driver.bound(states) == 11.0
     assert driver._balance(states)[0].ist[kernels.SIZE] == 6  # balanced: nothing moves
+
+
+def test_one_thread_runs_the_states_in_turn_with_the_same_counts(short_rounds: None, monkeypatch: pytest.MonkeyPatch) -> None:
+    """VACFIX_WORKERS=1 (a batch's workers): the same search, its states run one after the other."""
+    case = random_scene(5500, n_candidates=30, n_screws=3)
+    two = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    monkeypatch.setenv("VACFIX_WORKERS", "1")
+    assert driver.threads() == 1
+    one = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    assert one.counts == two.counts
+    assert tuple(one.config) == tuple(two.config) and one.worst == two.worst

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
+
+from vacfix._cores import allowed_threads
 
 _ROWS_PER_CHUNK = 4_096
 """Points per batch of covariances: (c, K, 3) temporaries of a few MB, reused, not paged in anew."""
@@ -24,11 +25,9 @@ KnnTies = Literal["index", "include"]
 
 
 def query_workers() -> int:
-    """Threads for the k-d tree queries: ``VACFIX_WORKERS`` (a batch's workers set 1), else every core."""
-    try:
-        return max(1, int(os.environ["VACFIX_WORKERS"]))
-    except (KeyError, ValueError):
-        return -1
+    """Threads for the k-d tree queries: ``VACFIX_WORKERS`` (a batch's workers set 1), else every core (-1)."""
+    allowed = allowed_threads()
+    return -1 if allowed is None else allowed
 
 def knn_neighbourhoods(
     points: NDArray[np.float64], k: int, ties: KnnTies = "index"

@@ -24,6 +24,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 from vacfix import _warmup
+from vacfix._cores import allowed_threads, usable_cores
 from vacfix._jit import work_clock
 from vacfix.search import kernels
 from vacfix.search.heap import State, transfer
@@ -100,6 +101,8 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
 def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[State]:
     """Every state with tuples left expands up to ``steps`` of them, the first in this thread, the others in the pool's."""
     busy = [k for k, s in enumerate(states) if s.ist[kernels.SIZE] > 0]
+    if threads() < 2:
+        return _grown(states, {k: kernels.expand(problem, states[k], steps) for k in busy})
     global _pool
     if len(busy) > 1 and _pool is None:
         _pool = ThreadPoolExecutor(max_workers=WORKERS - 1, thread_name_prefix="vacfix-search")
@@ -107,6 +110,17 @@ def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[St
     status = {busy[0]: kernels.expand(problem, states[busy[0]], steps)}
     for k, f in futures:
         status[k] = f.result()
+    return _grown(states, status)
+
+
+def threads() -> int:
+    """Threads for the states: ``VACFIX_WORKERS`` (a batch's workers set 1), else the usable cores; at most WORKERS.
+    One thread runs the states in turn, with the same result and counts."""
+    return min(WORKERS, allowed_threads() or usable_cores())
+
+
+def _grown(states: list[State], status: dict[int, int]) -> list[State]:
+    """The states, those whose heap filled (FULL) with twice the room."""
     out = list(states)
     for k, st in status.items():
         if st == kernels.FULL:
