@@ -90,8 +90,8 @@ def test_transfer_moves_the_best_tuples_with_their_keys() -> None:
     src, dst = make_state(1, 64), make_state(1, 64)
     keys = rng.uniform(0, 10, 40)
     for k, key in enumerate(keys):
-        push(src, np.array([k, 0, 0, 0]), float(key), float(-key), 1.0)
-    push(dst, np.array([99, 0, 0, 0]), 5.0, -5.0, 1.0)
+        push(src, np.array([k, 0, 0, 0]), float(key), float(-key), 1.0, -1)
+    push(dst, np.array([99, 0, 0, 0]), 5.0, -5.0, 1.0, -1)
     transfer(src, dst, 10)
     assert src.ist[kernels.SIZE] == 30 and dst.ist[kernels.SIZE] == 11
     nodes = np.zeros(4, dtype=np.int64)
@@ -111,7 +111,7 @@ def test_transfer_moves_the_best_tuples_with_their_keys() -> None:
 def test_balance_gives_an_empty_heap_half_of_a_full_one() -> None:
     states = driver.spawn(make_state(1, 16))
     for k in range(12):
-        push(states[0], np.array([k, 0, 0, 0]), float(k), 0.0, 1.0)
+        push(states[0], np.array([k, 0, 0, 0]), float(k), 0.0, 1.0, -1)
     states = driver._balance(states)
     assert [int(s.ist[kernels.SIZE]) for s in states] == [6, 6]
     assert float(states[1].heap_key[0, 0]) == 11.0  # the best tuples went over

@@ -25,7 +25,7 @@ from vacfix._jit import jit
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
-from vacfix.search.heap import State
+from vacfix.search.heap import DECISIVE, State
 from vacfix.search.problem import CELLS, COMPLIANCE, DISTANCE, Problem
 
 
@@ -264,10 +264,21 @@ def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], cap
 
 
 @jit
+def _decisive(s: State, worst: float) -> None:
+    """Note in s.ist[DECISIVE] the load case whose bound was the judge's worst (its children try it first)."""
+    for c in range(s.order.shape[0]):
+        if s.out[s.order[c], 0] == worst:
+            s.ist[DECISIVE] = s.order[c]
+            return
+
+
+@jit
 def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
-    """An upper bound on the worst press of every configuration in the tuple."""
+    """An upper bound on the worst press of every configuration in the tuple; the load case that set the
+    judge's part of it in s.ist[DECISIVE] (-1 when the judge did not run)."""
     n = p.n
     sel = nodes[:n]
+    s.ist[DECISIVE] = -1
     if p.judge == COMPLIANCE:
         node_boxes(p, s, nodes)
         ub = tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
@@ -286,9 +297,13 @@ def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
                 ub = min(ub, tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, True, bar))
                 if ub < bar:
                     return ub
-            ub = min(ub, judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out,
-                                     record=False, u_out=p.dummy3, w_out=p.dummy4, scratch=s.vec))
+            worst = judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out, record=False,
+                                u_out=p.dummy3, w_out=p.dummy4, scratch=s.vec)
+            _decisive(s, worst)
+            ub = min(ub, worst)
         if n == 2:
             ub = min(ub, energy_bound(p, nodes))
         return ub
-    return point_cases(p.node_cols, sel, p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False, f_out=p.dummy3)
+    worst = point_cases(p.node_cols, sel, p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False, f_out=p.dummy3)
+    _decisive(s, worst)
+    return worst

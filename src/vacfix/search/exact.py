@@ -206,7 +206,7 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         if problem.n == 2:
             bounds.energy_bound(problem, root)
         spare = kernels.make_state(state.out.shape[0], 4)  # the heap's kernels, on a heap of its own
-        kernels.push(spare, root, 0.0, 0.0, 0.0)
+        kernels.push(spare, root, 0.0, 0.0, 0.0, -1)
         kernels.pop(spare, root)
         transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)  # the driver's balancing
         kernels._keep(spare, 0.0, 0.0)

@@ -17,8 +17,8 @@ from vacfix._jit import jit
 from vacfix.models.compliance import SCRATCH
 
 # ist fields
-SIZE, BOUNDED, PRUNED, LEAVES, CONFIGS, EVALUATED, FOUND, UPDATES, POPPED = range(9)
-N_IST = 9
+SIZE, BOUNDED, PRUNED, LEAVES, CONFIGS, EVALUATED, FOUND, UPDATES, POPPED, DECISIVE = range(10)
+N_IST = 10
 
 
 class State(NamedTuple):
@@ -27,9 +27,10 @@ class State(NamedTuple):
     heap_nodes: NDArray[np.int64]
     """(cap, 4) node tuples."""
     heap_key: NDArray[np.float64]
-    """(cap, 3) their bounds (press, margin) and the order among equal press bounds: the margin
+    """(cap, 4) their bounds (press, margin), the order among equal press bounds: the margin
     bound where the press bound is finite, minus the tuple's size where it is not (so that with
-    nothing to go on the search dives to small groups, and a first incumbent, instead of widening)."""
+    nothing to go on the search dives to small groups, and a first incumbent, instead of widening),
+    and the load case that set the press bound (-1: none): its children's bounds try it first."""
     ist: NDArray[np.int64]
     """Counters, see the field constants."""
     inc_pos: NDArray[np.int64]
@@ -70,20 +71,20 @@ def _swap(s: State, a: int, b: int) -> None:
         t = s.heap_nodes[a, j]
         s.heap_nodes[a, j] = s.heap_nodes[b, j]
         s.heap_nodes[b, j] = t
-    for j in range(3):
+    for j in range(4):
         x = s.heap_key[a, j]
         s.heap_key[a, j] = s.heap_key[b, j]
         s.heap_key[b, j] = x
 
 
 @jit
-def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float) -> None:
-    """Add a tuple (the caller checked the capacity)."""
-    _place(s, nodes, ub, ubm, ubm if math.isfinite(ub) else -size)
+def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float, case: int) -> None:
+    """Add a tuple (the caller checked the capacity); case: the load case that set ub, or -1."""
+    _place(s, nodes, ub, ubm, ubm if math.isfinite(ub) else -size, float(case))
 
 
 @jit
-def _place(s: State, nodes: NDArray[np.int64], k0: float, k1: float, k2: float) -> None:
+def _place(s: State, nodes: NDArray[np.int64], k0: float, k1: float, k2: float, k3: float) -> None:
     i = s.ist[SIZE]
     s.ist[SIZE] = i + 1
     for j in range(4):
@@ -91,6 +92,7 @@ def _place(s: State, nodes: NDArray[np.int64], k0: float, k1: float, k2: float) 
     s.heap_key[i, 0] = k0
     s.heap_key[i, 1] = k1
     s.heap_key[i, 2] = k2
+    s.heap_key[i, 3] = k3
     while i > 0:
         parent = (i - 1) // 2
         if not _above(s.heap_key, i, parent):
@@ -128,9 +130,9 @@ def transfer(src: State, dst: State, count: int) -> None:
     """Move src's best ``count`` tuples, keys and all, to dst (the caller checked dst's capacity)."""
     nodes = np.empty(4, dtype=np.int64)
     for _ in range(min(count, src.ist[SIZE])):
-        k0, k1, k2 = src.heap_key[0, 0], src.heap_key[0, 1], src.heap_key[0, 2]
+        k0, k1, k2, k3 = src.heap_key[0, 0], src.heap_key[0, 1], src.heap_key[0, 2], src.heap_key[0, 3]
         pop(src, nodes)
-        _place(dst, nodes, k0, k1, k2)
+        _place(dst, nodes, k0, k1, k2, k3)
 
 
 
@@ -138,7 +140,7 @@ def make_state(n_cases: int, capacity: int) -> State:
     """Fresh search state with a heap of the given capacity."""
     return State(
         heap_nodes=np.zeros((capacity, 4), dtype=np.int64),
-        heap_key=np.zeros((capacity, 3)),
+        heap_key=np.zeros((capacity, 4)),
         ist=np.zeros(N_IST, dtype=np.int64),
         inc_pos=np.zeros(4, dtype=np.int64),
         inc_ids=np.zeros(4, dtype=np.int64),
@@ -157,7 +159,7 @@ def grow(state: State, capacity: int) -> State:
     """The same state with a larger heap."""
     size = int(state.ist[SIZE])
     nodes = np.zeros((capacity, 4), dtype=np.int64)
-    keys = np.zeros((capacity, 3))
+    keys = np.zeros((capacity, 4))
     nodes[:size] = state.heap_nodes[:size]
     keys[:size] = state.heap_key[:size]
     return state._replace(heap_nodes=nodes, heap_key=keys)

@@ -43,6 +43,7 @@ from vacfix.search.constraints import margin_of
 from vacfix.search.heap import (
     BOUNDED,
     CONFIGS,
+    DECISIVE,
     EVALUATED,
     FOUND,
     LEAVES,
@@ -267,7 +268,7 @@ def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     size = 0.0
     for a in range(p.n):
         size += p.diam[nodes[a]]
-    push(s, nodes, ub, ubm, size)
+    push(s, nodes, ub, ubm, size, s.ist[DECISIVE])
 
 
 @jit
@@ -285,12 +286,14 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
             return DONE
         if s.ist[SIZE] + n + 1 > cap:
             return FULL
-        ub, ubm = s.heap_key[0, 0], s.heap_key[0, 1]
+        ub, ubm, decisive = s.heap_key[0, 0], s.heap_key[0, 1], int(s.heap_key[0, 3])
         pop(s, nodes)
         s.ist[POPPED] += 1
         if not _keep(s, ub, ubm):
             s.ist[PRUNED] += 1  # raised bar since it was pushed (or a tie it cannot win on the margin)
             continue
+        if decisive >= 0:
+            _move_to_front(s.order, decisive)  # the case that bounded the parent most likely rules out its children
         # Split the largest inner node; a leaf-only tuple is enumerated.
         split = -1
         for a in range(n):
