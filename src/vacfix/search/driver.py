@@ -115,7 +115,10 @@ def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[St
 
 def threads() -> int:
     """Threads for the states: ``VACFIX_WORKERS`` (a batch's workers set 1), else the usable cores; at most WORKERS.
-    One thread runs the states in turn, with the same result and counts."""
+    One thread runs the states in turn, with the same result and counts: also while a first run's warm-up
+    child still compiles the report's kernels on the other core (a second thread would only slow it)."""
+    if _warmup.running():
+        return 1
     return min(WORKERS, allowed_threads() or usable_cores())
 
 
