@@ -311,7 +311,8 @@ def section_search(quick: bool, results: dict[str, Any]) -> list[str]:
         lines.append(f"| {w} x {h} | {r['candidates']:,} | {r['search_s']:.1f} | {'yes' if r['proven'] else 'no'} | {_f(r['gap_n'])} | "
                      f"{r['scored']:,} | {r['peak_mb']:.0f} |")
     base = run_child("exhaustive", {"width": 60, "height": 50, "limit_s": 20.0})
-    results["search"] = {"rows": rows, "exhaustive": base}
+    threads = _threads_rows(quick, sizes[-1])
+    results["search"] = {"rows": rows, "exhaustive": base, "threads": threads}
     ok = [r for r in rows if "error" not in r and r["proven"]]
     if len(ok) >= 2:
         a, b = ok[0], ok[-1]
@@ -323,7 +324,39 @@ def section_search(quick: bool, results: dict[str, Any]) -> list[str]:
                       f"same compiled judge runs {base['rate_per_s']:,.0f} configurations/s, so the {base['configurations']:,} take about "
                       f"{base['extrapolated_s']:.0f} s" + (f" against the search's {small['search_s']:.1f} s "
                                                             f"({base['extrapolated_s'] / max(small['search_s'], 1e-3):.0f}x)." if small else ".")]
+    lines += ["", "Two heaps side by side (`search/driver.py`) against the same search run on one thread (`VACFIX_WORKERS=1`, "
+              "the baseline: the same tuples, the same counts), same run:", "",
+              "| search | one thread s | two threads s | ratio | same configuration and counts |", "|---|---:|---:|---:|---|"]
+    for row in threads:
+        one, two = row["one"], row["two"]
+        if "error" in one or "error" in two:
+            lines.append(f"| {row['what']} | error: {one.get('error') or two.get('error')} |")
+            continue
+        lines.append(f"| {row['what']} | {one['search_s']:.2f} | {two['search_s']:.2f} | {two['search_s'] / max(one['search_s'], 1e-9):.2f} | "
+                     f"{'yes' if one['same'] == two['same'] else 'no'} |")
     return lines
+
+
+def _threads_rows(quick: bool, plate: tuple[int, int]) -> list[dict[str, Any]]:
+    """The example's proof (2 and 3 modules) and the largest plate's, on one thread and on two."""
+    first = cases(quick)[0]
+    kw = {k: first[k] for k in ("mesh", "screws", "units", "up", "mass")}
+    rows = []
+    for what, name, args in (("example, proof, 2 + 3 modules", "plan", {**kw, "profile": "default", "time_limit": 0.0}),
+                             (f"plate {plate[0]} x {plate[1]}, proof, 3 modules", "plate",
+                              {"width": plate[0], "height": plate[1], "time_limit": 0.0})):
+        row: dict[str, Any] = {"what": what}
+        for label, env in (("one", {"VACFIX_WORKERS": "1"}), ("two", {"VACFIX_WORKERS": "2"})):
+            r = run_child(name, args, env=env)
+            if "error" not in r:
+                if name == "plan":
+                    r["search_s"] = sum(b["time_s"] for b in r["by_n"].values())
+                    r["same"] = json.dumps({n: [b["worst_n"], b["bounded"], b["scored"]] for n, b in r["by_n"].items()})
+                else:
+                    r["same"] = json.dumps([r["worst_n"], r["scored"]])
+            row[label] = r
+        rows.append(row)
+    return rows
 
 
 def section_script(name: str, quick: bool, results: dict[str, Any]) -> list[str]:
