@@ -35,7 +35,7 @@ Progress = Callable[[str], None]
 WORKERS = 2
 """States expanded side by side (threads); fixed, so that a search is the same on any machine."""
 ROUND = 2048
-"""Tuples each state expands between two meetings (about 20-200 ms of work)."""
+"""Steps each state expands between two meetings (kernels.expand: a tuple, or a leaf tuple's configurations; about 50 ms)."""
 SPARE_HEAP = 1 << 16
 """Initial heap capacity of the states beside the first (they double when full)."""
 

@@ -271,14 +271,22 @@ def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     push(s, nodes, ub, ubm, size, s.ist[DECISIVE])
 
 
+LEAF_WORK = 8
+"""Configurations scored in a leaf tuple that count as one step of :func:`expand` (about what bounding
+an inner tuple's children costs), so that a round's time stays near its share whatever it expands."""
+
+
 @jit
 def expand(p: Problem, s: State, max_steps: int) -> int:
-    """Expand up to max_steps tuples, best bound first. Returns DONE, STEPS or FULL."""
+    """Expand tuples, best bound first, for max_steps steps: a popped tuple is one, and a leaf tuple
+    one more per LEAF_WORK configurations it scores (at most max_steps tuples). Returns DONE, STEPS or FULL."""
     n = p.n
     cap = s.heap_nodes.shape[0]
     nodes = np.empty(4, dtype=np.int64)
     child = np.empty(4, dtype=np.int64)
-    for _ in range(max_steps):
+    work = 0
+    while work < max_steps:
+        work += 1
         if s.ist[SIZE] == 0:
             return DONE
         if s.ist[FOUND] > 0 and quantize(s.heap_key[0, 0] + 1e-12 * (abs(s.heap_key[0, 0]) + 1.0)) < s.inc_key[0]:
@@ -300,7 +308,9 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
             if p.left[nodes[a]] >= 0 and (split < 0 or p.diam[nodes[a]] > p.diam[nodes[split]]):
                 split = a
         if split < 0:
+            before = s.ist[CONFIGS]
             enumerate_leaves(p, s, nodes)
+            work += (s.ist[CONFIGS] - before) // LEAF_WORK
             continue
         target = nodes[split]
         first = split
