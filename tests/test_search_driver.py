@@ -128,3 +128,23 @@ def test_one_thread_runs_the_states_in_turn_with_the_same_counts(short_rounds: N
     one = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
     assert one.counts == two.counts
     assert tuple(one.config) == tuple(two.config) and one.worst == two.worst
+
+
+def test_a_forked_child_searches_with_its_own_threads(short_rounds: None) -> None:
+    """A process forked after a search (a pool of workers started by the user's own code) does not
+    wait on its parent's search threads, which it does not have."""
+    import multiprocessing
+
+    case = random_scene(5600, n_candidates=30, n_screws=3)
+    parent = search(space_of(case), judge_of(case, "compliance"), 3, seed=False)
+    if driver.threads() < 2:
+        pytest.skip("one usable core: the search runs no second thread to lose")
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        child = pool.apply_async(_search_worst, (5600,)).get(timeout=120)
+    assert child == parent.worst
+
+
+def _search_worst(seed: int) -> float:
+    case = random_scene(seed, n_candidates=30, n_screws=3)
+    return search(space_of(case), judge_of(case, "compliance"), 3, seed=False).worst

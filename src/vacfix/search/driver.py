@@ -19,6 +19,7 @@ the time limit, checked between rounds, depends on speed.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -39,7 +40,7 @@ ROUND = 2048
 SPARE_HEAP = 1 << 16
 """Initial heap capacity of the states beside the first (they double when full)."""
 
-_pool: ThreadPoolExecutor | None = None
+_pool: tuple[int, ThreadPoolExecutor] | None = None
 
 
 class Deadline:
@@ -103,14 +104,21 @@ def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[St
     busy = [k for k, s in enumerate(states) if s.ist[kernels.SIZE] > 0]
     if threads() < 2:
         return _grown(states, {k: kernels.expand(problem, states[k], steps) for k in busy})
-    global _pool
-    if len(busy) > 1 and _pool is None:
-        _pool = ThreadPoolExecutor(max_workers=WORKERS - 1, thread_name_prefix="vacfix-search")
-    futures = [(k, _pool.submit(kernels.expand, problem, states[k], steps)) for k in busy[1:]] if _pool is not None else []
+    pool = _thread_pool() if len(busy) > 1 else None
+    futures = [(k, pool.submit(kernels.expand, problem, states[k], steps)) for k in busy[1:]] if pool is not None else []
     status = {busy[0]: kernels.expand(problem, states[busy[0]], steps)}
     for k, f in futures:
         status[k] = f.result()
     return _grown(states, status)
+
+
+def _thread_pool() -> ThreadPoolExecutor:
+    """The pool for the states beside the first, made once per process (a forked child gets its own: its
+    parent's threads did not come with it)."""
+    global _pool
+    if _pool is None or _pool[0] != os.getpid():
+        _pool = (os.getpid(), ThreadPoolExecutor(max_workers=WORKERS - 1, thread_name_prefix="vacfix-search"))
+    return _pool[1]
 
 
 def threads() -> int:
