@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -148,3 +149,27 @@ def test_a_forked_child_searches_with_its_own_threads(short_rounds: None) -> Non
 def _search_worst(seed: int) -> float:
     case = random_scene(seed, n_candidates=30, n_screws=3)
     return search(space_of(case), judge_of(case, "compliance"), 3, seed=False).worst
+
+
+def test_a_round_that_finishes_the_proof_is_a_proof_whatever_the_clock_says() -> None:
+    """A search whose last round empties the heaps is proven, even if that round also ran past the time
+    limit or left the bound below decided_below (small scenes finish in their first round)."""
+    case = random_scene(5700, n_candidates=14, n_screws=3)
+    full = search(space_of(case), judge_of(case, "compliance"), 2, seed=False)
+    assert full.proven
+    for kwargs in ({"time_limit_s": 1e-9}, {"time_limit_s": 100.0, "decided_below": 1e9}):
+        res = search(space_of(case), judge_of(case, "compliance"), 2, seed=False, **kwargs)
+        if res.counts == full.counts:  # it did all the work: then it is the proof
+            assert res.proven and res.bound == full.bound and tuple(res.config) == tuple(full.config)
+
+
+def test_no_admissible_configuration_is_proven_under_decided_below() -> None:
+    """Four modules 112 mm apart on a small part: none is admissible (found only after a few expansions),
+    and the search says so as a proof, not as 'stopped, none found'."""
+    case = random_scene(5800, n_candidates=14, n_screws=3)
+    space = dataclasses.replace(space_of(case, spacing="distance"), footprint=112.0)
+    full = search(space, judge_of(case, "compliance"), 4, seed=False)
+    assert full.config is None and full.proven and full.counts["expanded"] > 0
+    res = search(space, judge_of(case, "compliance"), 4, seed=False, time_limit_s=100.0, decided_below=10.0)
+    assert res.config is None
+    assert res.proven and res.bound == -math.inf

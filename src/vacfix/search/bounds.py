@@ -265,7 +265,8 @@ def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], cap
 
 @jit
 def _decisive(s: State, worst: float) -> None:
-    """Note in s.ist[DECISIVE] the load case whose bound was the judge's worst (its children try it first)."""
+    """Note in s.ist[DECISIVE] the load case whose bound was the judge's worst (its children try it first; the
+    tuple's bound itself may have come from the tipping or energy bound)."""
     for c in range(s.order.shape[0]):
         if s.out[s.order[c], 0] == worst:
             s.ist[DECISIVE] = s.order[c]

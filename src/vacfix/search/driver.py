@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -78,18 +79,20 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
     start = popped(states)
     last_report = time.perf_counter()
     while True:
-        _share_incumbent(states)
         states = _balance(states)
-        if all(s.ist[kernels.SIZE] == 0 for s in states):
+        if _finished(states):
             return states, True
         steps = ROUND
         if max_expansions is not None:
             left = max_expansions - (popped(states) - start)
             if left <= 0:
                 return states, False
-            steps = min(steps, -(-left // len(states)))
+            busy = sum(1 for s in states if s.ist[kernels.SIZE] > 0)
+            steps = min(steps, -(-left // busy))
         states = _round(problem, states, steps)
         _share_incumbent(states)
+        if _finished(states):  # the proof, whatever the clock says
+            return states, True
         if deadline.left() <= 0:
             return states, False
         if decided_below is not None and bound(states) < decided_below:
@@ -97,6 +100,10 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
         if say is not None and time.perf_counter() - last_report > 1.0:
             last_report = time.perf_counter()
             say(progress_line(label, states, deadline))
+
+
+def _finished(states: list[State]) -> bool:
+    return all(s.ist[kernels.SIZE] == 0 for s in states)
 
 
 def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[State]:
@@ -117,8 +124,22 @@ def _thread_pool() -> ThreadPoolExecutor:
     parent's threads did not come with it)."""
     global _pool
     if _pool is None or _pool[0] != os.getpid():
-        _pool = (os.getpid(), ThreadPoolExecutor(max_workers=WORKERS - 1, thread_name_prefix="vacfix-search"))
+        _pool = (os.getpid(), ThreadPoolExecutor(max_workers=WORKERS - 1, thread_name_prefix="vacfix-search", initializer=_deaf))
     return _pool[1]
+
+
+ASYNC_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2", "SIGALRM",
+                                                         "SIGCHLD", "SIGPIPE", "SIGWINCH") if hasattr(signal, name))
+"""Signals a search thread blocks, so that the kernel delivers them to the main thread."""
+
+
+def _deaf() -> None:
+    """Block the process's asynchronous signals in a search thread. Python runs its handlers (Ctrl-C's
+    KeyboardInterrupt) only in the main thread, and CPython 3.11 does not always wake it for a signal
+    that landed on another thread: a Ctrl-C or SIGTERM could go unnoticed while the search's idle
+    thread lives."""
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, ASYNC_SIGNALS)
 
 
 def threads() -> int:

@@ -272,14 +272,14 @@ def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
 
 
 LEAF_WORK = 8
-"""Configurations scored in a leaf tuple that count as one step of :func:`expand` (about what bounding
+"""Configurations considered in a leaf tuple that count as one step of :func:`expand` (about what bounding
 an inner tuple's children costs), so that a round's time stays near its share whatever it expands."""
 
 
 @jit
 def expand(p: Problem, s: State, max_steps: int) -> int:
     """Expand tuples, best bound first, for max_steps steps: a popped tuple is one, and a leaf tuple
-    one more per LEAF_WORK configurations it scores (at most max_steps tuples). Returns DONE, STEPS or FULL."""
+    one more per LEAF_WORK configurations it considers (at most max_steps tuples). Returns DONE, STEPS or FULL."""
     n = p.n
     cap = s.heap_nodes.shape[0]
     nodes = np.empty(4, dtype=np.int64)
