@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
 from vacfix.models.compliance import ComplianceParams
 from vacfix.models.loads import LoadCases
 from vacfix.search import reference as ref
 from vacfix.search.constraints import cell_of
-from vacfix.search.exact import Judge, SearchSpace
+from vacfix.search.exact import Judge, SearchOutcome, SearchSpace
 
 CUP = ComplianceParams(radius=8.7, f_max=5.7, mu=0.5, k_normal=30.0, k_tangential=15.0)
 """The SGB-10 cup with the default compliance."""
@@ -108,3 +110,14 @@ def oracle(case: SceneCase, kind: str, n: int, spacing: str = "cells", base_side
         return all(np.hypot(*(xy[a] - xy[b])) >= 60.0 - 1e-9 for a in range(len(idx)) for b in range(a + 1, len(idx)))
 
     return ref.brute_force(s, n, score, CUP.radius, admissible)
+
+
+def assert_is_the_optimum(res: SearchOutcome, best: tuple[int, ...] | None, thr: float, margin: float) -> None:
+    """A finished search's outcome is the brute-force optimum (configuration, worst press, margin)."""
+    assert res.proven
+    if best is None:
+        assert res.config is None
+        return
+    assert res.config is not None and tuple(res.config) == best
+    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
+    assert res.margin == pytest.approx(margin, abs=1e-5)

@@ -9,13 +9,12 @@ tie rule by indices).
 
 from __future__ import annotations
 
-import math
 from unittest import mock
 
 import numpy as np
 import pytest
 
-from factories import CUP, random_scene, space_of
+from factories import CUP, assert_is_the_optimum, random_scene, space_of
 from vacfix.inputs.screws import Screw
 from vacfix.robust import UncertaintySet, robust_judge, robust_params, search_robust, vertex_loads
 from vacfix.search import reference as ref
@@ -58,13 +57,9 @@ def test_robust_search_equals_brute_force(kind, n, seed):
     space = space_of(case)
     res = search_robust(space, kind, vl, prm, CUP.f_max, n, seed=seed % 2 == 0, warm=0)
     out = res.outcome
-    assert out.proven
+    assert_is_the_optimum(out, best, thr, margin)
     if best is None:
-        assert out.config is None
         return
-    assert tuple(out.config) == best
-    assert out.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(out.worst))
-    assert out.margin == pytest.approx(margin, abs=1e-5)
     # never a failing plan when one holds: the press the best configuration holds over the whole set
     for press in (5.0, 10.0, 18.0):
         if holds(thr, press):

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from factories import clustered_scene, judge_of, oracle, random_scene, space_of
+from factories import assert_is_the_optimum, clustered_scene, judge_of, oracle, random_scene, space_of
 from vacfix.search import driver, kernels
 from vacfix.search.exact import search
 from vacfix.search.heap import make_state, pop, push, transfer
@@ -28,14 +28,7 @@ def test_heaps_side_by_side_equal_brute_force(short_rounds: None, kind: str, n: 
     size = {2: 14, 3: 11, 4: 9}[n]
     case = random_scene(5100 * n + seed, n_candidates=size, n_screws=3)
     best, thr, margin = oracle(case, kind, n)
-    res = search(space_of(case), judge_of(case, kind), n, seed=False)
-    assert res.proven
-    if best is None:
-        assert res.config is None
-        return
-    assert tuple(res.config) == best
-    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
-    assert res.margin == pytest.approx(margin, abs=1e-5)
+    assert_is_the_optimum(search(space_of(case), judge_of(case, kind), n, seed=False), best, thr, margin)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from factories import clustered_scene, judge_of, oracle, random_scene, space_of
+from factories import assert_is_the_optimum, clustered_scene, judge_of, oracle, random_scene, space_of
 from vacfix.search.exact import search
 
 CASES = ([("compliance", 3, s) for s in range(40)] + [("compliance", 2, s) for s in range(20)] + [("compliance", 4, s) for s in range(8)]
@@ -18,15 +18,7 @@ def test_search_equals_brute_force(kind: str, n: int, seed: int) -> None:
     size = {2: 14, 3: 10, 4: 9}[n]
     case = random_scene(1000 * n + seed, n_candidates=size, n_screws=3, z_spread=8.0 if seed % 4 else 70.0)
     best, thr, margin = oracle(case, kind, n)
-    res = search(space_of(case), judge_of(case, kind), n, seed=seed % 2 == 0)
-    assert res.proven
-    if best is None:
-        assert res.config is None
-        return
-    assert res.config is not None
-    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
-    assert res.margin == pytest.approx(margin, abs=1e-5)
-    assert tuple(res.config) == best
+    assert_is_the_optimum(search(space_of(case), judge_of(case, kind), n, seed=seed % 2 == 0), best, thr, margin)
 
 
 @pytest.mark.parametrize(("kind", "n", "seed"), [("compliance", 3, s) for s in range(8)] + [("point", 3, s) for s in range(4)])
