@@ -22,6 +22,7 @@ from typing import Any
 import pytest
 
 from conftest import SHARED_MESHES, load_cases
+from sigint import default_sigint
 
 pytest.importorskip("distributed")
 
@@ -216,7 +217,7 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_continues(tmp_path: Path, cluster: Any
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "vacfix", "batch", str(catalog), "--out", str(out), "--workers", "2",
                              "--no-report"], cwd=tmp_path, start_new_session=True, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
+                            stderr=subprocess.PIPE, preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 90
         while not list(out.glob("*/part.json")) and time.monotonic() < deadline and proc.poll() is None:

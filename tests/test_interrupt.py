@@ -16,16 +16,14 @@ from pathlib import Path
 
 import pytest
 
+from sigint import default_sigint
+
 QUICK = ["--nmax", "2", "--no-report", "--quiet"]
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def spawn(*args: str, cwd: Path | None = None) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "vacfix", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=cwd, preexec_fn=_default_sigint)
+                            text=True, cwd=cwd, preexec_fn=default_sigint)
 
 
 def one_line(err: str) -> str:
@@ -35,11 +33,11 @@ def one_line(err: str) -> str:
     return lines[0]
 
 
-def test_the_test_children_get_the_default_sigint_disposition():
+def test_the_test_children_get_thedefault_sigint_disposition():
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a background job
     try:
         out = subprocess.run([sys.executable, "-c", "import signal; print(signal.getsignal(signal.SIGINT))"],
-                             capture_output=True, text=True, preexec_fn=_default_sigint).stdout
+                             capture_output=True, text=True, preexec_fn=default_sigint).stdout
     finally:
         signal.signal(signal.SIGINT, old)
     assert "default_int_handler" in out

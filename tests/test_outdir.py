@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from sigint import python_sigint
 from vacfix.errors import OutputError
 from vacfix.io import outdir
 from vacfix.io.outdir import LOCK_TAG, MANIFEST, MARKER, OLD_TAG, TMP_TAG, OutputDir, listing
@@ -250,7 +251,14 @@ def test_write_errors_name_the_path_and_the_reason(cwd, code, reason):
     assert (out / "a").read_text() == "old" and litter(cwd) == []
 
 
-def test_a_swallowed_interrupt_still_stops_the_commit(cwd):
+@pytest.fixture
+def sigint_handled():
+    """Python's KeyboardInterrupt on SIGINT, also when the test run inherited SIGINT as ignored."""
+    with python_sigint():
+        yield
+
+
+def test_a_swallowed_interrupt_still_stops_the_commit(cwd, sigint_handled):
     out = cwd / "out"
     restore = outdir.install_signal_handlers()
     try:

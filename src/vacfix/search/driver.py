@@ -134,10 +134,10 @@ ASYNC_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "S
 
 
 def _deaf() -> None:
-    """Block the process's asynchronous signals in a search thread. Python runs its handlers (Ctrl-C's
-    KeyboardInterrupt) only in the main thread, and CPython 3.11 does not always wake it for a signal
-    that landed on another thread: a Ctrl-C or SIGTERM could go unnoticed while the search's idle
-    thread lives."""
+    """Block the process's asynchronous signals in a search thread, so that the kernel delivers them to a
+    thread that handles them. The CLI blocks SIGINT and SIGTERM in every thread already and reads them in
+    a watcher thread (vacfix.io.signals); this keeps a Python API caller's Ctrl-C in its main thread,
+    where Python runs its handlers, and never inside a compiled kernel of the search's thread."""
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_BLOCK, ASYNC_SIGNALS)
 
