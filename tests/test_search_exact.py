@@ -76,11 +76,4 @@ def test_search_equals_brute_force_on_clustered_candidates(n: int, seed: int, sp
     (first order in the offsets, or the energy norm) down to the leaves, and must still find brute force's best."""
     case = clustered_scene(500 + seed, spread=spread, tilt=tilt)
     best, thr, margin = oracle(case, "compliance", n, spacing="none")
-    res = search(space_of(case, spacing="none"), judge_of(case, "compliance"), n, seed=seed % 2 == 0)
-    assert res.proven
-    if best is None:
-        assert res.config is None
-        return
-    assert res.config is not None and tuple(res.config) == best
-    assert res.worst == pytest.approx(thr, rel=1e-7, abs=1e-6) or (math.isinf(thr) and math.isinf(res.worst))
-    assert res.margin == pytest.approx(margin, abs=1e-5)
+    assert_is_the_optimum(search(space_of(case, spacing="none"), judge_of(case, "compliance"), n, seed=seed % 2 == 0), best, thr, margin)
