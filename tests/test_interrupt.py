@@ -108,8 +108,10 @@ def test_signal_in_the_first_seconds(tmp_path, sig):
             # Only at the first delay, on a loaded machine: a Ctrl-C while the interpreter starts (site, the
             # editable install's path hooks) or imports the package's first lines, before vacfix.cli's
             # handler exists, is Python's: it ends the process by SIGINT (the shell's 130), before
-            # anything could be written (measured: 1 in 6 runs at 0.15 s with both cores busy).
-            assert "vacfix:" not in err, err
+            # anything could be written (measured: 1 in 6 runs at 0.15 s with both cores busy). Seen once in
+            # CI: vacfix.cli's import guard had already printed its line when the process ended by SIGINT
+            # all the same; either way the user sees at most that one line and nothing on disk.
+            assert err == "" or one_line(err) == "vacfix: interrupted; nothing was written", err
             continue
         assert proc.returncode == (130 if sig == signal.SIGINT else 143), (delay, proc.returncode, err)
         assert one_line(err).startswith(f"vacfix: {'interrupted' if sig == signal.SIGINT else 'terminated'}"), (delay, err)
