@@ -166,3 +166,36 @@ def test_no_admissible_configuration_is_proven_under_decided_below() -> None:
     res = search(space, judge_of(case, "compliance"), 4, seed=False, time_limit_s=100.0, decided_below=10.0)
     assert res.config is None
     assert res.proven and res.bound == -math.inf
+
+
+def test_a_search_whose_best_holds_takes_the_lent_time_and_one_that_does_not_stops(short_rounds: None) -> None:
+    """Out of its own time after one round: with lent time and a best found that holds at decided_below
+    it runs on to the proof; without lent time, or when its best does not hold there, it stops."""
+    case = random_scene(5904, n_candidates=80, n_screws=3)
+    space, judge = space_of(case), judge_of(case, "compliance")
+    full = search(space, judge, 3)
+    assert full.proven and full.worst > 0 and full.counts["expanded"] > 100
+    lent = search(space, judge, 3, time_limit_s=1e-9, decided_below=0.5 * full.worst, lent_s=100.0)
+    assert lent.proven and lent.counts == full.counts and tuple(lent.config) == tuple(full.config)
+    for kwargs in ({"decided_below": 0.5 * full.worst}, {"decided_below": full.worst + 1.0, "lent_s": 100.0},
+                   {"lent_s": 100.0}):  # no decided_below (the largest n): nothing to borrow from
+        res = search(space, judge, 3, time_limit_s=1e-9, **kwargs)
+        assert not res.proven and res.counts["expanded"] < full.counts["expanded"] // 10, kwargs
+
+
+def test_the_time_lent_to_a_smaller_n_is_half_of_what_the_larger_ones_would_get() -> None:
+    from vacfix.config import Config
+    from vacfix.selection import LEND, TimeShare, search_each_n
+
+    given: dict[int, TimeShare] = {}
+
+    def one(n: int, share: TimeShare) -> float:
+        given[n] = share
+        return 0.0
+
+    search_each_n(Config(time_limit_s=3.5, n_min=2, n_max=3), one, lambda w: w)
+    assert given[2].seconds == pytest.approx(1.0, abs=0.05) and given[2].decided_below == 18.0
+    assert given[2].lent_s == pytest.approx(LEND * 2.5, abs=0.05)
+    assert given[3].decided_below is None and given[3].lent_s == 0.0
+    search_each_n(Config(time_limit_s=0.0, n_min=2, n_max=3), one, lambda w: w)
+    assert given[2] == TimeShare(0.0, None, 0.0)  # to proof: nothing to lend

@@ -12,7 +12,7 @@ import pytest
 
 from vacfix import _jit, _warmup
 from vacfix.config import Config
-from vacfix.selection import search_each_n
+from vacfix.selection import TimeShare, search_each_n
 
 needs_numba = pytest.mark.skipif(not _jit.AVAILABLE, reason="the warm-up compiles numba kernels; numba is not in use here")
 
@@ -126,8 +126,8 @@ def test_compiling_does_not_use_up_the_next_searchs_time(monkeypatch):
     monkeypatch.setattr(_jit, "_now", lambda: now[0])
     shares: dict[int, float] = {}
 
-    def one(n: int, share: float, decided: float | None) -> float:
-        shares[n] = share
+    def one(n: int, share: TimeShare) -> float:
+        shares[n] = share.seconds
         if n == 2:  # 10.5 s pass: 10 s compiling, 0.5 s searching
             now[0] += 10.5
             _jit.waited_for_compile(10.0)

@@ -39,6 +39,7 @@ from vacfix.search.key import holds
 from vacfix.selection import (
     Selection,
     Solids,
+    TimeShare,
     map_outcome,
     screw_warnings,
     search_each_n,
@@ -175,9 +176,10 @@ def _candidates(part: PosedMesh, screws: tuple[Screw, ...], cup: CupModel, cfg: 
 def _searches(space: SearchSpace, sub: NDArray[np.int64], judge: Judge, cfg: Config, stage: _Stage) -> dict[int, SearchOutcome]:
     """The exact search of each n, its configuration as indices into all final candidates."""
 
-    def one(n: int, share: float, decided: float | None) -> SearchOutcome:
+    def one(n: int, share: TimeShare) -> SearchOutcome:
         stage.start(f"search_{n}", f"{n}-module search over {sub.size:,} candidates ({judge.kind} judge)")
-        res = search(space, judge, n, share, progress=stage.say, max_expansions=cfg.search_budget, decided_below=decided)
+        res = search(space, judge, n, share.seconds, progress=stage.say, max_expansions=cfg.search_budget,
+                     decided_below=share.decided_below, lent_s=share.lent_s)
         return map_outcome(res, sub)
 
     return search_each_n(cfg, one, lambda s: s.worst)

@@ -49,6 +49,26 @@ T = TypeVar("T")
 
 SHARE_WEIGHTS: dict[int, float] = {1: 0.5, 2: 1.0, 3: 2.5, 4: 2.5}
 """Each n's weight in the time limit: more modules, more configurations, a larger share."""
+LEND = 0.5
+"""Part of the larger n's time a smaller n's search may borrow once its best found holds."""
+
+
+@dataclass(frozen=True)
+class TimeShare:
+    """What :func:`search_each_n` gives one n's search.
+
+    Attributes:
+        seconds: its time limit (0: run to proof).
+        decided_below: stop once the bound is below this press (a larger n follows and none of
+            this n can hold); None to proof and for the largest n.
+        lent_s: more time it may take when its own is up and its best found holds at
+            ``decided_below``: the fewest modules that hold are the plan, so this n's search
+            then decides it and the larger n's, whose time it is, no longer do.
+    """
+
+    seconds: float
+    decided_below: float | None = None
+    lent_s: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,12 +184,14 @@ def search_space(sel: Selection) -> tuple[SearchSpace, NDArray[np.int64]]:
     return space, sub
 
 
-def search_each_n(config: Config, one: Callable[[int, float, float | None], T], worst: Callable[[T], float]) -> dict[int, T]:
-    """Each n's search, ``one(n, time_share_s, decided_below)``, n_min to n_max, sharing the time limit.
+def search_each_n(config: Config, one: Callable[[int, TimeShare], T], worst: Callable[[T], float]) -> dict[int, T]:
+    """Each n's search, ``one(n, share)``, n_min to n_max, sharing the time limit.
 
     Four modules only where fewer do not hold (``worst`` of a search's result: its best worst
     screw). Under a time limit, an n that cannot hold is decided once its bound is below the
-    press, and its time goes to the larger n; to proof (time limit 0) every n runs to the end.
+    press, and its time goes to the larger n; an n whose best found holds may take up to
+    :data:`LEND` of the larger n's time (it is the plan's n, they are for comparison); to proof
+    (time limit 0) every n runs to the end.
     """
     out: dict[int, T] = {}
     ns = list(range(config.n_min, config.n_max + 1))
@@ -180,7 +202,7 @@ def search_each_n(config: Config, one: Callable[[int, float, float | None], T], 
         left = config.time_limit_s - (work_clock() - start) if config.time_limit_s > 0 else 0.0
         share = 0.0 if config.time_limit_s <= 0 else max(0.2, left * SHARE_WEIGHTS[n] / sum(SHARE_WEIGHTS[m] for m in ns[k:]))
         decided = config.press_n if config.time_limit_s > 0 and n < ns[-1] else None
-        out[n] = one(n, share, decided)
+        out[n] = one(n, TimeShare(share, decided, LEND * max(left - share, 0.0) if decided is not None else 0.0))
     return out
 
 

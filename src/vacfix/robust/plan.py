@@ -181,7 +181,7 @@ def search_space(plan: Any) -> tuple[SearchSpace, NDArray[np.int64], NDArray[np.
 def _robust_searches(space: SearchSpace, plan: Any, uset: UncertaintySet, say: Progress) -> dict[int, RobustSearch]:
     """Each n's robust search, sharing the time limit as the nominal searches do (four modules only where fewer do not hold)."""
     from vacfix.assess import compliance_params
-    from vacfix.selection import search_each_n
+    from vacfix.selection import TimeShare, search_each_n
 
     cfg, cup, part = plan.config, plan.cup, plan.part
     kind = _kind(cfg)
@@ -189,10 +189,12 @@ def _robust_searches(space: SearchSpace, plan: Any, uset: UncertaintySet, say: P
     prm = robust_params(params, uset) if kind == "compliance" else params
     vl = vertex_loads(part.mass_kg, part.com, plan.screws, uset, (prm.move_tol_mm, prm.tilt_tol_deg))
 
-    def one(n: int, share: float, decided: float | None) -> RobustSearch:
+    def one(n: int, share: TimeShare) -> RobustSearch:
         say(f"robust {n}-module search over {space.points.shape[0]:,} candidates and {vl.n_cases:,} load cases")
-        # As the nominal searches: under a time limit an n whose bound falls below the press is decided (none holds over the set).
-        return search_robust(space, kind, vl, prm, cup.f_max_n, n, share, say, max_expansions=cfg.search_budget, decided_below=decided)
+        # As the nominal searches: under a time limit an n whose bound falls below the press is decided (none holds over
+        # the set). Its rounds take no lent time: each round's search ends at the robust search's own deadline.
+        return search_robust(space, kind, vl, prm, cup.f_max_n, n, share.seconds, say, max_expansions=cfg.search_budget,
+                             decided_below=share.decided_below)
 
     return search_each_n(cfg, one, lambda s: s.outcome.worst)
 

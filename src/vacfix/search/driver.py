@@ -30,7 +30,7 @@ from vacfix._cores import allowed_threads, usable_cores
 from vacfix._jit import work_clock
 from vacfix.search import kernels
 from vacfix.search.heap import State, transfer
-from vacfix.search.key import better
+from vacfix.search.key import better, holds
 
 Progress = Callable[[str], None]
 
@@ -45,11 +45,23 @@ _pool: tuple[int, ThreadPoolExecutor] | None = None
 
 
 class Deadline:
-    """When to stop (a time limit on the search's work: compiling kernels does not count)."""
+    """When to stop (a time limit on the search's work: compiling kernels does not count).
 
-    def __init__(self, seconds: float) -> None:
+    ``lent`` seconds more are taken, once, by a search whose best found holds at the press
+    when its own time is up (:func:`borrow`)."""
+
+    def __init__(self, seconds: float, lent: float = 0.0) -> None:
         self.t0 = work_clock()
         self.end = math.inf if seconds <= 0 else self.t0 + seconds
+        self.lent = max(lent, 0.0) if seconds > 0 else 0.0
+
+    def borrow(self) -> bool:
+        """Take the lent time (once); whether there was any."""
+        if self.lent <= 0:
+            return False
+        self.end += self.lent
+        self.lent = 0.0
+        return True
 
     def left(self) -> float:
         return self.end - work_clock()
@@ -74,7 +86,9 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
     """Expand until proven, out of time or out of work; returns the states and whether the proof is complete.
 
     The work budget counts the tuples popped from the heaps, so a search stopped by it ends at the
-    same point on any machine."""
+    same point on any machine. With ``decided_below`` (a larger n follows), the search stops once
+    its bound is below that press, and takes the deadline's lent time when its own is up while
+    its best found holds at that press: its n is then the plan's."""
     _warmup.wait("leaves")
     start = popped(states)
     last_report = time.perf_counter()
@@ -93,13 +107,19 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
         _share_incumbent(states)
         if _finished(states):  # the proof, whatever the clock says
             return states, True
-        if deadline.left() <= 0:
+        if deadline.left() <= 0 and not (decided_below is not None and _holds(states, decided_below) and deadline.borrow()):
             return states, False
         if decided_below is not None and bound(states) < decided_below:
             return states, False
         if say is not None and time.perf_counter() - last_report > 1.0:
             last_report = time.perf_counter()
             say(progress_line(label, states, deadline))
+
+
+def _holds(states: list[State], press: float) -> bool:
+    """Whether the best found holds every screw at the press (every state holds the best incumbent after a round)."""
+    s = states[0]
+    return bool(s.ist[kernels.FOUND]) and holds(float(s.inc_key[0]), press)
 
 
 def _finished(states: list[State]) -> bool:

@@ -224,6 +224,7 @@ def search(
     seed: bool = True,
     max_expansions: int | None = None,
     decided_below: float | None = None,
+    lent_s: float = 0.0,
 ) -> SearchOutcome:
     """The best n-module configuration by SPEC's key (see :mod:`vacfix.search.key`).
 
@@ -239,10 +240,13 @@ def search(
         decided_below: stop as soon as the bound falls below this press (N): no configuration
             can hold there, which is all the selection needs to know of this n (the plan then
             states the best found and the bound, not a proven optimum).
+        lent_s: with ``decided_below``, more time the search takes when its own is up and its
+            best found holds at that press: this n is then the plan's, and the larger n's the
+            time is lent from no longer decide it.
         max_expansions: stop after about this many node tuples expanded (for
             tests of the early-stop bound; None: no such limit).
     """
-    deadline = Deadline(time_limit_s)
+    deadline = Deadline(time_limit_s, lent_s if decided_below is not None else 0.0)
     c = space.points.shape[0]
     label = f"{n}-module search"
     if c < n:
