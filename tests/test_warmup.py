@@ -31,7 +31,6 @@ from vacfix.models.compliance_core import evaluate_configuration, judge_cases
 from vacfix.models.point_core import point_cases
 from vacfix.models.softening import moment_caps
 from vacfix.search import kernels
-from vacfix.search.bounds import bound
 from vacfix.search.exact import Judge, SearchSpace, search
 
 case = random_scene(3, n_candidates=70)
@@ -42,9 +41,9 @@ for kind in ("compliance", "point"):
 screws = [Screw(str(k), np.array([float(10 * k), 5.0, 30.0]), np.array([0.0, 0.0, -1.0])) for k in range(case.loads.n_screws)]
 assess(s.points[res.config], s.normals[res.config], s.com, screws, case.loads, SGB10, Config())
 out = {}
-for name, d in [("_judge_exact", kernels._judge_exact), ("consider", kernels.consider), ("enumerate_leaves", kernels.enumerate_leaves),
-                ("refine", kernels.refine), ("judge_cases", judge_cases), ("point_cases", point_cases), ("moment_caps", moment_caps),
-                ("evaluate_configuration", evaluate_configuration), ("bound", bound)]:
+for name, d in [("consider", kernels.consider), ("refine", kernels.refine), ("judge_cases", judge_cases), ("point_cases", point_cases),
+                ("moment_caps", moment_caps), ("evaluate_configuration", evaluate_configuration), ("offer", kernels.offer),
+                ("expand", kernels.expand)]:
     st = d.stats
     out[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]
 print("RESULT " + json.dumps(out))
@@ -69,13 +68,13 @@ def test_the_child_compiles_what_a_search_then_loads(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     stats = json.loads(next(line for line in run.stdout.splitlines() if line.startswith("RESULT "))[7:])
     # Loaded (a hit) when called from Python or from a kernel compiled here; never compiled here (a miss).
-    # (_judge_exact is reached only inside consider's cached code, which carries it: no statistics.)
-    loaded = ["consider", "enumerate_leaves", "refine", "judge_cases", "point_cases", "moment_caps", "evaluate_configuration"]
-    for name in [*loaded, "_judge_exact"]:
+    # (The exact judge, the group bound and the leaves' loop are inlined into consider, offer and expand.)
+    loaded = ["consider", "refine", "judge_cases", "point_cases", "moment_caps", "evaluate_configuration"]
+    for name in loaded:
         hits, misses = stats[name]
-        assert misses == 0 and (hits >= 1 or name not in loaded), (name, hits, misses)
-    # The group bound is the main process's own work (the child does not compile it).
-    assert stats["bound"][1] >= 1
+        assert misses == 0 and hits >= 1, (name, hits, misses)
+    # The group bound and the main loop are the main process's own work (the child does not compile them).
+    assert stats["offer"][1] >= 1 and stats["expand"][1] >= 1
 
 
 def test_wait_returns_when_the_child_ends_without_its_marker(tmp_path, monkeypatch):
@@ -89,9 +88,9 @@ def test_wait_returns_when_the_child_ends_without_its_marker(tmp_path, monkeypat
     waited = time.monotonic() - t0
     assert waited < 30.0
     assert _jit.compile_seconds() - before >= 0.9 * waited
-    (tmp_path / "leaves").touch()
+    (tmp_path / "refine").touch()
     t0 = time.monotonic()
-    _warmup.wait("leaves", timeout=60.0)  # its marker is there: no wait at all
+    _warmup.wait("refine", timeout=60.0)  # its marker is there: no wait at all
     assert time.monotonic() - t0 < 0.5
     child.wait()
 

@@ -8,12 +8,15 @@ the kernels the main process needs *later*, on a tiny problem built by the
 same code (so the compiled types are the same), and leaves a marker file in
 FOLDER after each phase:
 
-1. ``judge``: the exact judge of one configuration (``kernels._judge_exact``:
-   both judges' case loops, the moment caps, the tipping check). The main
-   process compiles the search's setup and the group bound's own code
-   meanwhile, then needs these.
-2. ``leaves``: scoring every configuration of a leaf tuple (the COM margin,
-   admissibility, the incumbent's key).
+1. ``parts``: what the exact judge and the group bound share: the compliance
+   judge's case loop, the moment caps, the tipping check.
+2. ``judge``: scoring one configuration (``kernels.consider``: admissibility,
+   the COM margin, the exact judge with both judges' case loops, the moment
+   caps, the tipping check, the incumbent's key). The main process compiles
+   the point judge (which the child reaches last), the search's setup and the
+   heap meanwhile; once ``parts`` is there, the group bound
+   (``kernels.offer``); once ``judge`` is, the main loop (``kernels.expand``,
+   which scores leaf tuples with ``consider``).
 3. ``refine``: the local moves of the seed.
 4. ``report``: the per-screw verdicts of the plan (judge, point model).
 
@@ -41,7 +44,7 @@ from pathlib import Path
 
 from vacfix._jit import waited_for_compile
 
-PHASES = ("judge", "leaves", "refine", "report")
+PHASES = ("parts", "judge", "refine", "report")
 
 _child: subprocess.Popen[bytes] | None = None
 _folder: Path | None = None

@@ -55,6 +55,26 @@ def _tiny_search() -> tuple[Any, Any, Any, Any]:
     return problem, kernels.make_state(loads.n_cases, 64), space, judge
 
 
+def _shared_parts(problem: Any, state: Any, pos: Any) -> None:
+    """The kernels the exact judge and the group bound share (the compliance judge's case loop, the moment
+    caps, the tipping check), called as kernels.consider and kernels.offer call them."""
+    from vacfix.models.compliance_core import judge_cases
+    from vacfix.models.softening import moment_caps
+    from vacfix.search.bounds import tipping
+
+    n = pos.size
+    lower = problem.mat[pos].sum(axis=0)
+    kinv = state.mats[0]
+    kinv[...] = np.linalg.inv(np.tril(lower) + np.tril(lower, -1).T)
+    moment_caps(kinv, pos, problem.geo0, problem.w0, problem.prm, state.caps, state.vec)
+    boxes = state.xy[:n]
+    boxes[:, :3] = problem.pts[pos]
+    boxes[:, 3:6] = problem.pts[pos]
+    tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
+    judge_cases(kinv, problem.wmap, pos, problem.geo0, problem.w0, problem.w1, state.order, problem.prm, bar=-math.inf,
+                out=state.out, record=False, u_out=problem.dummy3, w_out=problem.dummy4, scratch=state.vec)
+
+
 def _exit_with(parent: int) -> None:
     """End this process as soon as the parent has gone (killed, or ended without stopping it)."""
     while os.getppid() == parent:
@@ -77,10 +97,11 @@ def main(folder: Path, parent: int | None = None) -> None:
         (folder / phase).touch()
 
     problem, state, space, judge = _tiny_search()
-    kernels._judge_exact(problem, state, np.array([0, 3, 6], dtype=np.int64), -math.inf)
+    pos = np.array([0, 3, 6], dtype=np.int64)
+    _shared_parts(problem, state, pos)
+    done("parts")
+    kernels.consider(problem, state, pos)
     done("judge")
-    kernels.enumerate_leaves(problem, state, np.zeros(4, dtype=np.int64))
-    done("leaves")
     kernels.refine(problem, state, np.zeros(len(problem.pts) + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), 1)
     done("refine")
     sel = [0, 3, 6]

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
@@ -273,7 +273,7 @@ def _decisive(s: State, worst: float) -> None:
             return
 
 
-@jit
+@jit_inline
 def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
     """An upper bound on the worst press of every configuration in the tuple; the load case that set the
     judge's part of it in s.ist[DECISIVE] (-1 when the judge did not run)."""

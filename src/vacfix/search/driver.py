@@ -89,7 +89,7 @@ def run(problem: kernels.Problem, states: list[State], deadline: Deadline, say: 
     same point on any machine. With ``decided_below`` (a larger n follows), the search stops once
     its bound is below that press, and takes the deadline's lent time when its own is up while
     its best found holds at that press: its n is then the plan's."""
-    _warmup.wait("leaves")
+    _warmup.wait("judge")  # expand scores leaf tuples with the child's consider
     start = popped(states)
     last_report = time.perf_counter()
     while True:

@@ -35,7 +35,7 @@ from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
 from vacfix.models.point_core import point_cases
 from vacfix.search import bounds, driver, kernels
-from vacfix.search.constraints import DISKS, OFFSETS, margin_of
+from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.driver import Deadline, Progress
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
 from vacfix.search.heap import transfer
@@ -186,20 +186,19 @@ def _problem(space: SearchSpace, judge: Judge, n: int, subset: NDArray[np.int64]
 
 
 def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
-    """On a first run, wait for the warm-up child's judge kernels (see :mod:`vacfix._warmup`).
+    """On a first run, compile what the warm-up child does not while it compiles the scoring of a
+    configuration (see :mod:`vacfix._warmup`; a kernel both compile at once is compiled twice), then
+    wait for it.
 
-    Meanwhile compile the parts of the exact judge and the group bound that the child does not:
-    called here from Python (on the root tuple), with the same types as from the search's kernels."""
+    Called here from Python (on the root tuple), with the same types as from the search's kernels:
+    the point judge (the child's scoring reaches it last and finds it in the cache), the parts of the
+    group bound and the heap of its own, then the group bound once the parts it shares are cached."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
         first = np.arange(problem.n, dtype=np.int64)
-        # The point judge first: the child's exact judge calls it last, and finds it in the cache.
         with np.errstate(all="ignore"), suppress(ArithmeticError):
             point_cases(problem.cols, first, problem.zero1, problem.w0, problem.w1, state.order, float(problem.prm[0]), -math.inf,
                         out=state.out, record=False, f_out=problem.dummy3)
-        # and the first parts of scoring a configuration, before the child's leaves phase reaches them
-        margin_of(problem.com[:2], state.xy[: problem.n, :2], problem.radius, problem.hull_rule)
-        kernels._admissible(problem, first)
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
         bounds.node_boxes(problem, state, root)
@@ -211,6 +210,9 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)  # the driver's balancing
         kernels._keep(spare, 0.0, 0.0)
         kernels._incumbent_bar(spare)
+        _warmup.wait("parts")
+        with np.errstate(all="ignore"), suppress(ArithmeticError):
+            kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), root)
     _warmup.wait("judge")
 
 

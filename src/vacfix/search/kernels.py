@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
@@ -75,7 +75,7 @@ complete), its step budget used, or the heap full."""
 # --- one configuration, exactly ---
 
 
-@jit
+@jit_inline
 def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> float:
     """The judge's worst press of the configuration at tree positions pos (early stop below bar)."""
     if p.judge == COMPLIANCE:
@@ -221,7 +221,7 @@ def _next(p: Problem, nodes: NDArray[np.int64], pos: NDArray[np.int64]) -> bool:
     return False
 
 
-@jit
+@jit_inline
 def enumerate_leaves(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     """Consider every configuration of a tuple whose nodes are all leaves."""
     pos = np.empty(p.n, dtype=np.int64)
