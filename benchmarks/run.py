@@ -72,7 +72,8 @@ def child_plan(mesh: str, screws: str, units: str, up: str, mass: float, profile
         s = p.searches[n]
         by_n[str(n)] = {"worst_n": None if c is None or not math.isfinite(c.worst_threshold) else round(c.worst_threshold, 3),
                         "holds": bool(c is not None and c.holds_all), "proven": s.proven, "gap_n": None if not math.isfinite(s.gap) else round(s.gap, 3),
-                        "time_s": round(s.time_s, 2), "scored": s.counts.get("scored", 0), "bounded": s.counts.get("bounded", 0)}
+                        "time_s": round(s.time_s, 2), "scored": s.counts.get("scored", 0), "bounded": s.counts.get("bounded", 0),
+                        "record_index": None if c is None else c.record_index.tolist()}
     return {"load_s": t1 - t0, "plan_s": t2 - t1, "timings": p.timings, "chosen_n": p.chosen_n, "holds": p.holds_all,
             "candidates": int(p.record.candidate_index.size), "by_n": by_n, "peak_mb": _peak_mb()}
 
@@ -231,8 +232,8 @@ def _f(v: Any, digits: int = 2) -> str:
 
 def section_plan(quick: bool, results: dict[str, Any]) -> list[str]:
     lines = ["## Plans (mesh loaded -> plan)", "",
-             "| part | profile | time limit s | candidates | plan s | search 2P s | search 3P s | 3P proven | 3P gap N | plan holds | peak MB |",
-             "|---|---|---:|---:|---:|---:|---:|---|---:|---|---:|"]
+             "| part | profile | time limit s | candidates | plan s | search 2P s | search 3P s | 3P proven | 3P gap N | plan holds | plan n, proven | peak MB |",
+             "|---|---|---:|---:|---:|---:|---:|---|---:|---|---|---:|"]
     rows = []
     first = cases(quick)[0]
     for profile in ("default", "paper"):  # compile every kernel first: these rows time planning, not compiling
@@ -251,9 +252,26 @@ def section_plan(quick: bool, results: dict[str, Any]) -> list[str]:
             b3 = r["by_n"].get("3", {})
             lines.append(f"| {case['name']} | {profile} | {f'proof (cap {limit:g})' if limit == PROOF_CAP_S else f'{limit:g}'} | {r['candidates']:,} | {r['plan_s']:.2f} | "
                          f"{_f(r['by_n'].get('2', {}).get('time_s'))} | {_f(b3.get('time_s'))} | {'yes' if b3.get('proven') else 'no'} | "
-                         f"{_f(b3.get('gap_n'))} | {'yes' if r['holds'] else 'no'} | {r['peak_mb']:.0f} |")
+                         f"{_f(b3.get('gap_n'))} | {'yes' if r['holds'] else 'no'} | {_chosen(r)} | {r['peak_mb']:.0f} |")
     results["plan"] = rows
     return lines
+
+
+def _chosen(r: dict[str, Any]) -> str:
+    """A plan row's chosen number of modules and whether that search was proven."""
+    n = r.get("chosen_n")
+    if n is None:
+        return "-"
+    return f"{n}, {'yes' if r['by_n'].get(str(n), {}).get('proven') else 'no'}"
+
+
+def _golden_2p(case: str, profile: str) -> list[int] | None:
+    """The 2-module optimum recorded in the tests' golden file (the paper profile's is vacfix 0.1's exhaustive search)."""
+    try:
+        cases = json.loads((REPO / "tests" / "data" / "golden_cases.json").read_text(encoding="utf-8"))["cases"]
+        return cases[case][f"best2_{profile}"]["record_index"]
+    except (OSError, KeyError, TypeError, ValueError):
+        return None
 
 
 def section_first_run(quick: bool, results: dict[str, Any]) -> list[str]:
@@ -419,9 +437,15 @@ def section_targets(results: dict[str, Any]) -> list[str]:
     pp = _row(results, "example", "paper", False)
     ppp = _row(results, "example", "paper", True)
     add("example, paper profile (3 s limit)", "<= 5 s", pp and pp["plan_s"], pp and pp["plan_s"] <= 5.0)
+    if pp:
+        n = pp.get("chosen_n")
+        got = pp["by_n"].get(str(n), {})
+        same = n == 2 and got.get("record_index") == _golden_2p("example", "paper")
+        add(f"example, paper profile (3 s limit): the plan's {n}-module search proven, same optimum as vacfix 0.1's exhaustive search",
+            "proven, same", pp["plan_s"], bool(got.get("proven")) and same)
     if ppp:
         proven = ppp["by_n"].get("3", {}).get("proven")
-        add("example, paper profile to proof", "proven, same optimum", ppp["plan_s"], bool(proven))
+        add("example, paper profile, 3 modules too (for the report's comparison) to proof", "proven", ppp["plan_s"], bool(proven))
     for r in results.get("search", {}).get("rows", []):
         if r.get("plate") == [180, 130] and "error" not in r:
             add(f"flat 180 x 130 plate, {r['candidates']:,} candidates, 3-module search", "proven in <= 10 s", r["search_s"],
