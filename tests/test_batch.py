@@ -220,7 +220,10 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_continues(tmp_path: Path, cluster: Any
                             stderr=subprocess.PIPE, preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 90
-        while not list(out.glob("*/part.json")) and time.monotonic() < deadline and proc.poll() is None:
+        # A finished part folder (pathlib's "*" also matches the hidden temporary folder a part is written
+        # in before its rename: a signal then found nothing finished, seen once on a loaded machine).
+        while (not [p for p in out.glob("*/part.json") if not p.parent.name.startswith(".")] and time.monotonic() < deadline
+               and proc.poll() is None):
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)

@@ -48,7 +48,7 @@ class Deadline:
     """When to stop (a time limit on the search's work: compiling kernels does not count).
 
     ``lent`` seconds more are taken, once, by a search whose best found holds at the press
-    when its own time is up (:func:`borrow`)."""
+    when its own time is up (:meth:`borrow`)."""
 
     def __init__(self, seconds: float, lent: float = 0.0) -> None:
         self.t0 = work_clock()
