@@ -199,3 +199,31 @@ def test_the_time_lent_to_a_smaller_n_is_half_of_what_the_larger_ones_would_get(
     assert given[3].decided_below is None and given[3].lent_s == 0.0
     search_each_n(Config(time_limit_s=0.0, n_min=2, n_max=3), one, lambda w: w)
     assert given[2] == TimeShare(0.0, None, 0.0)  # to proof: nothing to lend
+
+
+def test_a_search_that_four_modules_will_not_follow_gets_their_time(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With --nmax 4, four modules run only where fewer do not hold: once two hold, the 3-module search is the
+    last and gets all the time left (it used to be shared as if four would follow)."""
+    from vacfix import selection
+    from vacfix.config import Config
+    from vacfix.selection import TimeShare, search_each_n
+
+    now = [100.0]
+    monkeypatch.setattr(selection, "work_clock", lambda: now[0])
+    for two_holds in (True, False):
+        given: dict[int, TimeShare] = {}
+
+        def one(n: int, share: TimeShare, two_holds: bool = two_holds, given: dict[int, TimeShare] = given) -> float:
+            given[n] = share
+            now[0] += share.seconds  # each search uses its whole share
+            return 30.0 if (n == 2 and two_holds) else 5.0
+
+        search_each_n(Config(time_limit_s=6.0, n_min=2, n_max=4), one, lambda w: w)
+        assert given[2].seconds == pytest.approx(1.0) and given[2].decided_below == 18.0
+        if two_holds:
+            assert set(given) == {2, 3}
+            assert given[3].seconds == pytest.approx(5.0) and given[3].decided_below is None
+        else:
+            assert set(given) == {2, 3, 4}
+            assert given[3].seconds == pytest.approx(2.5) and given[3].decided_below == 18.0
+            assert given[4].seconds == pytest.approx(2.5) and given[4].decided_below is None

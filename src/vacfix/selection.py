@@ -188,7 +188,7 @@ def search_each_n(config: Config, one: Callable[[int, TimeShare], T], worst: Cal
     """Each n's search, ``one(n, share)``, n_min to n_max, sharing the time limit.
 
     Four modules only where fewer do not hold (``worst`` of a search's result: its best worst
-    screw). Under a time limit, an n that cannot hold is decided once its bound is below the
+    screw); once fewer hold, the time is shared among the searches still to run. Under a time limit, an n that cannot hold is decided once its bound is below the
     press, and its time goes to the larger n; an n whose best found holds may take up to
     :data:`LEND` of the larger n's time (it is the plan's n, they are for comparison); to proof
     (time limit 0) every n runs to the end.
@@ -197,11 +197,13 @@ def search_each_n(config: Config, one: Callable[[int, TimeShare], T], worst: Cal
     ns = list(range(config.n_min, config.n_max + 1))
     start = work_clock()  # compiling kernels on a first run does not use up the time limit
     for k, n in enumerate(ns):
-        if n == 4 and any(holds(worst(s), config.press_n) for s in out.values()):
+        held = any(holds(worst(s), config.press_n) for s in out.values())
+        if n == 4 and held:
             continue
+        rest = [m for m in ns[k:] if m != 4 or not held]  # the searches still to run, this one first
         left = config.time_limit_s - (work_clock() - start) if config.time_limit_s > 0 else 0.0
-        share = 0.0 if config.time_limit_s <= 0 else max(0.2, left * SHARE_WEIGHTS[n] / sum(SHARE_WEIGHTS[m] for m in ns[k:]))
-        decided = config.press_n if config.time_limit_s > 0 and n < ns[-1] else None
+        share = 0.0 if config.time_limit_s <= 0 else max(0.2, left * SHARE_WEIGHTS[n] / sum(SHARE_WEIGHTS[m] for m in rest))
+        decided = config.press_n if config.time_limit_s > 0 and n < rest[-1] else None
         out[n] = one(n, TimeShare(share, decided, LEND * max(left - share, 0.0) if decided is not None else 0.0))
     return out
 
