@@ -188,10 +188,11 @@ def search_each_n(config: Config, one: Callable[[int, TimeShare], T], worst: Cal
     """Each n's search, ``one(n, share)``, n_min to n_max, sharing the time limit.
 
     Four modules only where fewer do not hold (``worst`` of a search's result: its best worst
-    screw); once fewer hold, the time is shared among the searches still to run. Under a time limit, an n that cannot hold is decided once its bound is below the
-    press, and its time goes to the larger n; an n whose best found holds may take up to
-    :data:`LEND` of the larger n's time (it is the plan's n, they are for comparison); to proof
-    (time limit 0) every n runs to the end.
+    screw); once fewer hold, the time is shared among the searches still to run. Under a time
+    limit, an n that cannot hold is decided once its bound is below the press, and its time goes
+    to the larger n; an n whose best found holds may take up to :data:`LEND` of the larger n's
+    time (it is the plan's n, they are for comparison); to proof (time limit 0) every n runs to
+    the end.
     """
     out: dict[int, T] = {}
     ns = list(range(config.n_min, config.n_max + 1))

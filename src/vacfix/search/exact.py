@@ -248,7 +248,7 @@ def search(
         max_expansions: stop after about this many node tuples expanded (for
             tests of the early-stop bound; None: no such limit).
     """
-    deadline = Deadline(time_limit_s, lent_s if decided_below is not None else 0.0)
+    deadline = Deadline(time_limit_s, lent_s)  # the driver borrows only under decided_below
     c = space.points.shape[0]
     label = f"{n}-module search"
     if c < n:
