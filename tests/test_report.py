@@ -89,6 +89,30 @@ def test_twice_on_the_same_plan_gives_the_same_bytes(example, tmp_path):
         assert (tmp_path / p.name).read_bytes() == p.read_bytes(), p.name
 
 
+def test_figures_drawn_on_a_forked_child_are_the_bytes_drawn_in_one_process(example, tmp_path, monkeypatch):
+    import vacfix._forked
+
+    pf, out, paths, (vertices, faces) = example
+    forked = []
+    real = vacfix._forked.Forked.__init__
+
+    def spy(self, fn, allowed=None):
+        real(self, fn, allowed=True if allowed is None else allowed)
+        forked.append(self.forked)
+
+    for name in ("split", "alone"):
+        (tmp_path / name).mkdir()
+    monkeypatch.setattr(vacfix._forked.Forked, "__init__", spy)
+    split = write_report_files(pf, tmp_path / "split", vertices, faces)
+    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
+    monkeypatch.setattr(vacfix._forked.Forked, "__init__", real)
+    alone = write_report_files(pf, tmp_path / "alone", vertices, faces)
+    assert forked == [True]
+    assert [p.name for p in split] == [p.name for p in alone] == [p.name for p in paths]
+    for a, b in zip(split, alone):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+
 # --- the force-evolution figure and Table I ------------------------------------------------------------
 
 

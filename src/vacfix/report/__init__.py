@@ -70,23 +70,37 @@ def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64]
     Returns:
         The paths written, report.html last.
     """
+    from vacfix._forked import Forked
     from vacfix.report.cellsheet import write_cell_sheet
-    from vacfix.report.figures import write_figures
+    from vacfix.report.figures import figure_names, write_figures
     from vacfix.report.html import build_scene_payload, plotly_js_deflated, write_report
 
     view = PlanView.from_plan(pf)
-    # On a second thread, while the figures are drawn: plotly.js compressed, the 3D view's arrays built and
-    # compressed, the PNGs encoded (zlib, PIL and numpy release the GIL).
-    with ThreadPoolExecutor(max_workers=1) as pool:
+    footprint = part_footprint(view, vertices, faces)
+    names = figure_names(view)
+    theirs = tuple(n for n in names if n in SECOND_CORE)
+    mine = tuple(n for n in names if n not in theirs)
+    # The heaviest figures on a forked child (a second core: matplotlib holds the GIL), the rest here; on a
+    # worker thread meanwhile: plotly.js compressed, the 3D view's arrays built and compressed, the PNGs
+    # encoded (zlib, PIL and numpy release the GIL). The child is forked before the thread starts.
+    with Forked(lambda: write_figures(view, folder, footprint, None, sim, theirs), allowed=None if theirs else False) as other, \
+            ThreadPoolExecutor(max_workers=1) as pool:
         plotly_js = pool.submit(plotly_js_deflated)
         scene = pool.submit(build_scene_payload, view, vertices, faces)
-        footprint = part_footprint(view, vertices, faces)
-        paths, images = write_figures(view, folder, footprint, pool, sim)
+        paths, images = write_figures(view, folder, footprint, pool, sim, mine)
         sheet, sheet_png = write_cell_sheet(view, folder, footprint, pool)
+        their_paths, their_images = other.result() if theirs else ([], {})
+        paths = sorted(paths + their_paths, key=lambda p: (names.index(p.stem[4:]), p.suffix != ".png"))
+        images = {stem: (images | their_images)[stem] for stem in (f"fig_{n}" for n in names)}
         paths += sheet
         images["cell_sheet"] = sheet_png.result()
         paths.append(write_report(view, folder, images, vertices, faces, sim, plotly_js=plotly_js.result(), scene=scene.result()))
     return paths
+
+
+SECOND_CORE = ("ft", "table1")
+"""The figures drawn on a forked child when a second core is free (about half the drawing time on the
+example: the force evolution, a panel per screw, and Table I)."""
 
 
 __all__ = ["PlanView", "load_plan_mesh", "part_footprint", "write_report_files"]

@@ -71,14 +71,19 @@ def draw_figure(view: PlanView, footprint: Footprint, name: str) -> Figure:
     raise ValueError(f"unknown figure {name!r}: use one of {', '.join(FIGURES)}")
 
 
+def figure_names(view: PlanView) -> tuple[str, ...]:
+    """The figures a plan gets: FIGURES, and ``robust`` when the plan has a robustness section."""
+    return FIGURES + (("robust",) if view.plan.robustness is not None else ())
+
+
 def write_figures(view: PlanView, folder: Path, footprint: Footprint, pool: Executor | None = None,
-                  sim: dict[str, Any] | None = None) -> tuple[list[Path], dict[str, bytes]]:
-    """Draw every figure into folder: ``fig_<name>.png`` (300 dpi), and ``.pdf`` for the VECTOR ones; ``fig_robust``
-    too when the plan has a robustness section.
+                  sim: dict[str, Any] | None = None, names: tuple[str, ...] | None = None) -> tuple[list[Path], dict[str, bytes]]:
+    """Draw the figures into folder: ``fig_<name>.png`` (300 dpi), and ``.pdf`` for the VECTOR ones.
 
     Args:
         pool: where the PNGs are encoded (a worker thread of the caller's); a private one when None.
         sim: sim.json's content, for the Monte-Carlo hold fractions on ``fig_robust``.
+        names: which figures, in this order; every one the plan gets (:func:`figure_names`) when None.
 
     Returns:
         The paths written, and per file stem the display PNG for report.html.
@@ -88,8 +93,7 @@ def write_figures(view: PlanView, folder: Path, footprint: Footprint, pool: Exec
     out: list[Path] = []
     display: dict[str, Future[bytes]] = {}
     try:
-        names = FIGURES + (("robust",) if view.plan.robustness is not None else ())
-        for name in names:
+        for name in figure_names(view) if names is None else names:
             fig = fig_robust(view, footprint, sim) if name == "robust" else draw_figure(view, footprint, name)
             png = folder / f"fig_{name}.png"
             display[png.stem] = workers.submit(encode_png, rasterize(fig), png)
@@ -129,6 +133,7 @@ __all__ = [
     "fig_stages",
     "fig_step2_problem",
     "fig_table1",
+    "figure_names",
     "judge_label",
     "legend_below",
     "mc_fractions",
