@@ -87,6 +87,36 @@ def test_the_summary_lists_nominal_against_worst_case_per_screw(part, tmp_path, 
         assert word in out
 
 
+def _without_times(x):
+    if isinstance(x, dict):
+        return {k: _without_times(v) for k, v in x.items() if not (k.endswith("time_s") or k in ("timings_s", "created_utc"))}
+    return [_without_times(v) for v in x] if isinstance(x, list) else x
+
+
+def test_the_assessment_shared_with_a_forked_child_is_the_one_made_in_one_process(part, tmp_path, monkeypatch):
+    import vacfix._forked
+
+    forks = []
+    real = vacfix._forked.Forked.__init__
+
+    def spy(self, fn, allowed=None):
+        real(self, fn, allowed)
+        forks.append(self.forked)
+
+    monkeypatch.setattr(vacfix._forked.Forked, "__init__", spy)
+    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
+    assert main(plan_args(part, tmp_path / "split", "--no-report")) in (0, 1)
+    assert forks == [True]  # the other configuration and the chosen one's COM polygons went to a child
+    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
+    assert main(plan_args(part, tmp_path / "alone", "--no-report")) in (0, 1)
+    assert forks == [True, False]
+    split, alone = (json.loads((tmp_path / name / "plan.json").read_text()) for name in ("split", "alone"))
+    assert split["robustness"]["configurations"].keys() == {"2", "3"}
+    chosen = split["robustness"]["configurations"][str(split["robustness"]["chosen_n"])]
+    assert chosen["polygon"] is not None
+    assert _without_times(split) == _without_times(alone)
+
+
 def test_plan_json_robustness_round_trips_through_read_plan(robust_plan, tmp_path):
     out, _ = robust_plan
     data = json.loads((out / "plan.json").read_text())

@@ -104,7 +104,7 @@ def _without_times(x):
 
 
 def test_same_plan_across_hash_seeds_and_thread_counts(tmp_path):
-    a = _plan_bytes(tmp_path, {"PYTHONHASHSEED": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}, "a")
+    a = _plan_bytes(tmp_path, {"PYTHONHASHSEED": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "VACFIX_WORKERS": "1"}, "a")
     b = _plan_bytes(tmp_path, {"PYTHONHASHSEED": "999", "OMP_NUM_THREADS": "2", "OPENBLAS_NUM_THREADS": "2"}, "b")
     assert a == b
 

@@ -79,19 +79,38 @@ def fit_mu_range(uset: UncertaintySet, mu: float) -> UncertaintySet:
     return dataclasses.replace(uset, mu_range=(min(uset.mu_range[0], mu), max(uset.mu_range[1], mu)))
 
 
-def _assess_all(configs: dict[int, Any], plan: Any, uset: UncertaintySet, seed: int) -> dict[int, RobustAssessment | None]:
-    """Each configuration (of the plan's part, screws, cup and config) over the set, without polygons."""
-    return {n: (None if c is None else assess_robust(c.points, c.normals, plan.part.com, plan.part.mass_kg, plan.screws, plan.cup,
-                                                     plan.config, uset, polygon=False, seed=seed))
-            for n, c in configs.items()}
+def _assess_one(c: Any, plan: Any, uset: UncertaintySet, seed: int) -> RobustAssessment | None:
+    """One configuration (of the plan's part, screws, cup and config) over the set, without polygons."""
+    if c is None:
+        return None
+    return assess_robust(c.points, c.normals, plan.part.com, plan.part.mass_kg, plan.screws, plan.cup, plan.config, uset,
+                         polygon=False, seed=seed)
 
 
-def _add_polygons(by: dict[int, RobustAssessment | None], configs: dict[int, Any], n: int | None, plan: Any) -> None:
-    """Configuration n's assessment in ``by`` with its COM polygons (when it has one)."""
-    a = by.get(n) if n is not None else None
-    if n is not None and a is not None:
-        c = configs[n]
-        by[n] = with_polygons(a, c.points, c.normals, plan.part, plan.screws, plan.cup, plan.config)
+def _assess_all(configs: dict[int, Any], plan: Any, uset: UncertaintySet, seed: int, polygons_of: int | None = None
+                ) -> dict[int, RobustAssessment | None]:
+    """Each configuration over the set, configuration ``polygons_of`` with its COM polygons.
+
+    The largest configuration (the costliest) is assessed here; the others and the polygons on a forked child
+    when a second core is free (:class:`vacfix._forked.Forked`: the same result, here, without one)."""
+    from vacfix._forked import Forked
+
+    present = [k for k, c in configs.items() if c is not None]
+    mine = polygons_of if polygons_of in present else max(present, default=None)
+    poly_c = configs.get(polygons_of) if polygons_of is not None else None
+
+    def theirs() -> tuple[dict[int, RobustAssessment | None], tuple[Any, Any, float] | None]:
+        by = {k: _assess_one(c, plan, uset, seed) for k, c in configs.items() if k != mine}
+        return by, (None if poly_c is None else _polygons(poly_c, plan, uset))
+
+    with Forked(theirs, allowed=None if len(present) > 1 or poly_c is not None else False) as other:
+        by = {} if mine is None else {mine: _assess_one(configs[mine], plan, uset, seed)}
+        their_by, poly = other.result()
+    by |= their_by
+    out = {k: by[k] for k in configs}
+    if polygons_of is not None and poly is not None and (a := out.get(polygons_of)) is not None:
+        out[polygons_of] = _with(a, *poly)
+    return out
 
 
 def _robust_n(by: dict[int, RobustAssessment | None]) -> int | None:
@@ -99,20 +118,33 @@ def _robust_n(by: dict[int, RobustAssessment | None]) -> int | None:
     return min((k for k, a in by.items() if a is not None and a.holds_worst), default=None)
 
 
+def _polygons(c: Any, plan: Any, uset: UncertaintySet) -> tuple[Any, Any, float]:
+    """Configuration c's (of the plan's part, screws, cup and config) COM polygons and the seconds they took."""
+    return _polygons_of(c.points, c.normals, plan.part, plan.screws, plan.cup, plan.config, uset)
+
+
+def _polygons_of(points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh, screws: Sequence[Screw], cup: CupModel,
+                 config: Config, uset: UncertaintySet) -> tuple[Any, Any, float]:
+    """The COM polygons (others at their worst, others nominal) and the seconds they took."""
+    from vacfix.assess import compliance_params
+
+    t0 = time.perf_counter()
+    poly, poly_nominal = com_polygons(_kind(config), points, normals, part.com, part.mass_kg, screws,
+                                      params=compliance_params(cup, config), f_max=cup.f_max_n, press_n=config.press_n, uset=uset)
+    return poly, poly_nominal, time.perf_counter() - t0
+
+
+def _with(a: RobustAssessment, poly: Any, poly_nominal: Any, seconds: float) -> RobustAssessment:
+    """The assessment with its COM polygons."""
+    samples = {**a.samples, "polygon_directions": a.uncertainty.polygon_directions}
+    return dataclasses.replace(a, polygon=poly, polygon_nominal=poly_nominal, samples=samples, notes=(*a.notes, POLYGON_NOTE),
+                               time_s=a.time_s + seconds)
+
+
 def with_polygons(a: RobustAssessment, points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh,
                   screws: Sequence[Screw], cup: CupModel, config: Config) -> RobustAssessment:
     """The assessment with its COM robustness polygons (others at their worst, others nominal)."""
-    from vacfix.assess import compliance_params
-
-    kind = _kind(config)
-    prm = compliance_params(cup, config)
-    t0 = time.perf_counter()
-    poly, poly_nominal = com_polygons(kind, points, normals, part.com, part.mass_kg, screws, params=prm, f_max=cup.f_max_n,
-                                      press_n=config.press_n, uset=a.uncertainty)
-    samples = {**a.samples, "polygon_directions": a.uncertainty.polygon_directions}
-    notes = (*a.notes, POLYGON_NOTE)
-    return dataclasses.replace(a, polygon=poly, polygon_nominal=poly_nominal, samples=samples, notes=notes,
-                               time_s=a.time_s + time.perf_counter() - t0)
+    return _with(a, *_polygons_of(points, normals, part, screws, cup, config, a.uncertainty))
 
 
 def _hints(robust_n: int | None, config: Config, mode: str, found: bool) -> list[str]:
@@ -146,9 +178,8 @@ def assess_plan(plan: Any, uset: UncertaintySet | None = None, *, seed: int = 0,
     u = uset if uset is not None else fit_mu_range(UncertaintySet(), plan.config.mu)
     if progress is not None:
         progress(f"robustness: the plan's configurations over the uncertainty set ({u.describe()})")
-    by = _assess_all(plan.by_n, plan, u, seed)
     n = plan.chosen_n
-    _add_polygons(by, plan.by_n, n, plan)
+    by = _assess_all(plan.by_n, plan, u, seed, polygons_of=n)
     choice = choose_robust(by, n)
     robust_n = _robust_n(by)
     messages = list(choice.messages)
@@ -269,7 +300,8 @@ def plan_robust(
     by = _assess_all(by_n, nominal, uset, seed)
     choice = choose_robust(by)
     pick = choice.n
-    _add_polygons(by, by_n, pick, nominal)
+    if pick is not None and (c := by_n.get(pick)) is not None and (a := by.get(pick)) is not None:
+        by[pick] = _with(a, *_polygons(c, nominal, uset))
     robust_n = _robust_n(by)
 
     nom, nom_points = _nominal_over_set(nominal, by_n, by, uset, seed)
