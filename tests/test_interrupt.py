@@ -62,6 +62,20 @@ def test_interrupted_run_keeps_previous_folder_and_no_litter(tmp_path, sig):
     assert one_line(err) == f"vacfix: {'interrupted' if sig == signal.SIGINT else 'terminated'}; nothing was written"
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+    assert not _still_running(str(out))  # nor a forked child still drawing figures
+
+
+def _still_running(marker: str) -> list[int]:
+    """Processes whose command line holds marker (a forked child has its parent's)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            cmd = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if marker.encode() in cmd and entry.name.isdigit():
+            found.append(int(entry.name))
+    return found
 
 
 def test_interrupt_during_the_long_search_is_prompt(tmp_path):

@@ -24,6 +24,7 @@ from collections.abc import Callable
 from typing import Generic, TypeVar
 
 from vacfix._cores import allowed_threads, usable_cores
+from vacfix.io.signals import check_interrupted
 
 T = TypeVar("T")
 
@@ -95,8 +96,11 @@ class Forked(Generic[T]):
         try:
             while True:
                 left = end - time.monotonic()
-                if left <= 0 or not select.select([self._fd], [], [], left)[0]:
+                if left <= 0:
                     return None
+                if not select.select([self._fd], [], [], min(left, 0.1))[0]:
+                    check_interrupted()  # a Ctrl-C while waiting (the CLI raises it at vacfix's own check points)
+                    continue
                 chunk = os.read(self._fd, 1 << 20)
                 if not chunk:
                     ended = True
