@@ -18,7 +18,8 @@ The cold call is timed with the bytecode cache in place, as after ``pip install`
 from source (the worst case, an install without bytecode).
 
 Wall and CPU seconds are both given (CPU includes the worker thread that encodes
-PNGs and compresses plotly.js): the machine may be shared, and then wall time
+PNGs and compresses plotly.js, and the forked child that draws the force figures
+and Table I when a second core is free): the machine may be shared, and then wall time
 says more about the neighbours than about vacfix. The targets: write_report_files
 within 3 s, report.html under 3 MB.
 
@@ -57,26 +58,32 @@ def _plan_example(folder: Path, profile: str) -> None:
     write_plan_files(folder, p)
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its children it has reaped (the report's forked child)."""
+    t = os.times()
+    return time.process_time() + t.children_user + t.children_system
+
+
 def _child(plan_dir: str, out_dir: str, with_mesh: bool) -> dict[str, Any]:
     """Runs in the subprocess: the timed calls."""
     t0 = time.perf_counter()
     from vacfix.io.plan_file import read_plan
 
     pf = read_plan(plan_dir)
-    t1, c1 = time.perf_counter(), time.process_time()
+    t1, c1 = time.perf_counter(), _cpu()
     from vacfix.report import load_plan_mesh, write_report_files
 
     vertices, faces = load_plan_mesh(pf) if with_mesh else (None, None)
-    t2, c2 = time.perf_counter(), time.process_time()
+    t2, c2 = time.perf_counter(), _cpu()
     out = Path(out_dir)
     cold = out / "cold"
     warm = out / "warm"
     cold.mkdir()
     warm.mkdir()
     paths = write_report_files(pf, cold, vertices, faces)
-    t3, c3 = time.perf_counter(), time.process_time()
+    t3, c3 = time.perf_counter(), _cpu()
     write_report_files(pf, warm, vertices, faces)
-    t4, c4 = time.perf_counter(), time.process_time()
+    t4, c4 = time.perf_counter(), _cpu()
     page = (cold / "report.html").read_text(encoding="utf-8")
     parts = {k: len(m.group(1)) for k in ("plotly-js", "scene-data", "scene-spec")
              if (m := re.search(rf'id="{k}">(.*?)</script>', page, re.S))}
