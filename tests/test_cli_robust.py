@@ -96,20 +96,21 @@ def _without_times(x):
 def test_the_assessment_shared_with_a_forked_child_is_the_one_made_in_one_process(part, tmp_path, monkeypatch):
     import vacfix._forked
 
-    forks = []
-    real = vacfix._forked.Forked.__init__
+    delivered = []
+    real = vacfix._forked.Forked.result
 
-    def spy(self, fn, allowed=None):
-        real(self, fn, allowed)
-        forks.append(self.forked)
+    def spy(self):
+        got = real(self)
+        delivered.append(self.delivered)
+        return got
 
-    monkeypatch.setattr(vacfix._forked.Forked, "__init__", spy)
+    monkeypatch.setattr(vacfix._forked.Forked, "result", spy)
     monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
     assert main(plan_args(part, tmp_path / "split", "--no-report")) in (0, 1)
-    assert forks == [True]  # the other configuration and the chosen one's COM polygons went to a child
+    assert delivered == [True]  # the other configuration and the chosen one's COM polygons came from a child
     monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
     assert main(plan_args(part, tmp_path / "alone", "--no-report")) in (0, 1)
-    assert forks == [True, False]
+    assert delivered == [True, False]
     split, alone = (json.loads((tmp_path / name / "plan.json").read_text()) for name in ("split", "alone"))
     assert split["robustness"]["configurations"].keys() == {"2", "3"}
     chosen = split["robustness"]["configurations"][str(split["robustness"]["chosen_n"])]

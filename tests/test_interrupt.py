@@ -78,6 +78,49 @@ def _still_running(marker: str) -> list[int]:
     return found
 
 
+def test_interrupt_while_the_figures_are_drawn_on_two_cores(tmp_path):
+    # The report's force figures are drawn on a forked child meanwhile: the run still ends at once, with its
+    # one line, nothing written, and no process of it left behind.
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one core: vacfix forks no child to draw figures")
+    out = tmp_path / "demo"
+    proc = spawn("demo", "--out", str(out), "--nmax", "2")
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "drawing the figures" in line:
+            break
+    assert any("drawing the figures" in ln for ln in seen), "".join(seen)
+    deadline = time.monotonic() + 30
+    while not _children(proc.pid) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    assert _children(proc.pid), "no forked child drew figures"
+    proc.send_signal(signal.SIGINT)
+    t = time.monotonic()
+    _, rest = proc.communicate(timeout=120)
+    assert time.monotonic() - t < 10
+    assert proc.returncode == 130, rest
+    assert one_line(rest) == "vacfix: interrupted; nothing was written"
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
+    assert not _still_running(str(out))
+
+
+def _children(pid: int) -> list[int]:
+    """The live processes whose parent is pid."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if fields[0] != "Z" and int(fields[1]) == pid:
+            found.append(int(entry.name))
+    return found
+
+
 def test_interrupt_during_the_long_search_is_prompt(tmp_path):
     # The 3-module search on the example runs for seconds in compiled code; it expands in steps and
     # reports progress about every second, so an interrupt takes effect at the next step.

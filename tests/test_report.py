@@ -93,21 +93,22 @@ def test_figures_drawn_on_a_forked_child_are_the_bytes_drawn_in_one_process(exam
     import vacfix._forked
 
     pf, out, paths, (vertices, faces) = example
-    forked = []
-    real = vacfix._forked.Forked.__init__
+    delivered = []
+    real = vacfix._forked.Forked.result
 
-    def spy(self, fn, allowed=None):
-        real(self, fn, allowed=True if allowed is None else allowed)
-        forked.append(self.forked)
+    def spy(self):
+        got = real(self)
+        delivered.append(self.delivered)
+        return got
 
     for name in ("split", "alone"):
         (tmp_path / name).mkdir()
-    monkeypatch.setattr(vacfix._forked.Forked, "__init__", spy)
+    monkeypatch.setattr(vacfix._forked.Forked, "result", spy)
+    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
     split = write_report_files(pf, tmp_path / "split", vertices, faces)
     monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
-    monkeypatch.setattr(vacfix._forked.Forked, "__init__", real)
     alone = write_report_files(pf, tmp_path / "alone", vertices, faces)
-    assert forked == [True]
+    assert delivered == [True, False]  # the child drew its share (not the parent again after a failure), then no child
     assert [p.name for p in split] == [p.name for p in alone] == [p.name for p in paths]
     for a, b in zip(split, alone):
         assert a.read_bytes() == b.read_bytes(), a.name

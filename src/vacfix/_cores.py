@@ -13,6 +13,11 @@ def allowed_threads() -> int | None:
         return None
 
 
+def cores_to_use() -> int:
+    """``VACFIX_WORKERS`` when set, else the usable cores."""
+    return allowed_threads() or usable_cores()
+
+
 def usable_cores() -> int:
     """The cores this process may run on."""
     try:

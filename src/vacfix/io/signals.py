@@ -29,6 +29,7 @@ class Terminated(BaseException):
 
 
 _received: list[int] = []
+_active = [False]
 _committed: list[Path] = []
 
 
@@ -185,6 +186,7 @@ def install_signal_handlers(keep_blocked: bool = False) -> Callable[[], None]:
     old: dict[int, Any] = {}
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
+    _active[0] = True
     if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         old[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
     old[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)
@@ -196,6 +198,7 @@ def install_signal_handlers(keep_blocked: bool = False) -> Callable[[], None]:
 
     def restore() -> None:
         _generation[0] += 1
+        _active[0] = False
         if mask is not None and not keep_blocked:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         if _received:
@@ -212,6 +215,12 @@ def install_signal_handlers(keep_blocked: bool = False) -> Callable[[], None]:
 def interrupted() -> int | None:
     """The first SIGINT/SIGTERM received since the handlers were installed, if any."""
     return _received[0] if _received else None
+
+
+def pending_interrupt() -> bool:
+    """Whether a SIGINT/SIGTERM came during the command now running (False outside one: after a command's
+    end, one it received is history, not a reason to stop a library call)."""
+    return _active[0] and bool(_received)
 
 
 def check_interrupted() -> None:

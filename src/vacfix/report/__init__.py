@@ -55,6 +55,11 @@ def part_footprint(view: PlanView, vertices: NDArray[np.float64] | None, faces: 
     return footprint_from_record(view.record)
 
 
+SECOND_CORE = ("ft", "table1")
+"""The figures drawn on a forked child when a second core is free (about half the drawing time on the
+example: the force evolution, a panel per screw, and Table I)."""
+
+
 def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64] | None, faces: NDArray[np.int64] | None,
                        sim: dict[str, Any] | None = None) -> list[Path]:
     """Figures (PNG, and PDF where vector), cell sheet (PDF, PNG, CSV) and report.html (with the MuJoCo check, if given) into folder.
@@ -83,24 +88,20 @@ def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64]
     # The heaviest figures on a forked child (a second core: matplotlib holds the GIL), the rest here; on a
     # worker thread meanwhile: plotly.js compressed, the 3D view's arrays built and compressed, the PNGs
     # encoded (zlib, PIL and numpy release the GIL). The child is forked before the thread starts.
-    with Forked(lambda: write_figures(view, folder, footprint, None, sim, theirs), allowed=None if theirs else False) as other, \
-            ThreadPoolExecutor(max_workers=1) as pool:
+    other = Forked(lambda: write_figures(view, folder, footprint, None, sim, theirs), allowed=None if theirs else False)
+    with other, ThreadPoolExecutor(max_workers=1) as pool:
         plotly_js = pool.submit(plotly_js_deflated)
         scene = pool.submit(build_scene_payload, view, vertices, faces)
         paths, images = write_figures(view, folder, footprint, pool, sim, mine)
         sheet, sheet_png = write_cell_sheet(view, folder, footprint, pool)
         their_paths, their_images = other.result() if theirs else ([], {})
         paths = sorted(paths + their_paths, key=lambda p: (names.index(p.stem[4:]), p.suffix != ".png"))
-        images = {stem: (images | their_images)[stem] for stem in (f"fig_{n}" for n in names)}
+        both = images | their_images
+        images = {f"fig_{n}": both[f"fig_{n}"] for n in names}
         paths += sheet
         images["cell_sheet"] = sheet_png.result()
         paths.append(write_report(view, folder, images, vertices, faces, sim, plotly_js=plotly_js.result(), scene=scene.result()))
     return paths
-
-
-SECOND_CORE = ("ft", "table1")
-"""The figures drawn on a forked child when a second core is free (about half the drawing time on the
-example: the force evolution, a panel per screw, and Table I)."""
 
 
 __all__ = ["PlanView", "load_plan_mesh", "part_footprint", "write_report_files"]

@@ -26,7 +26,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import trimesh
@@ -39,7 +39,7 @@ from vacfix.inputs.screws import Screw
 from vacfix.results import fmt_press
 from vacfix.robust.cases import robust_params, vertex_loads
 from vacfix.robust.choose import choose_robust
-from vacfix.robust.polygon import POLYGON_NOTE, com_polygons
+from vacfix.robust.polygon import POLYGON_NOTE, ComPolygon, com_polygons
 from vacfix.robust.robustness import MODES, Robustness
 from vacfix.robust.search import RobustSearch, search_robust
 from vacfix.robust.uncertainty import UncertaintySet
@@ -91,15 +91,16 @@ def _assess_all(configs: dict[int, Any], plan: Any, uset: UncertaintySet, seed: 
                 ) -> dict[int, RobustAssessment | None]:
     """Each configuration over the set, configuration ``polygons_of`` with its COM polygons.
 
-    The largest configuration (the costliest) is assessed here; the others and the polygons on a forked child
-    when a second core is free (:class:`vacfix._forked.Forked`: the same result, here, without one)."""
+    Configuration ``polygons_of`` (else the largest, the costliest) is assessed here; the others and the
+    polygons on a forked child when a second core is free (:class:`vacfix._forked.Forked`: the same result,
+    here, without one)."""
     from vacfix._forked import Forked
 
     present = [k for k, c in configs.items() if c is not None]
     mine = polygons_of if polygons_of in present else max(present, default=None)
     poly_c = configs.get(polygons_of) if polygons_of is not None else None
 
-    def theirs() -> tuple[dict[int, RobustAssessment | None], tuple[Any, Any, float] | None]:
+    def theirs() -> tuple[dict[int, RobustAssessment | None], Polygons | None]:
         by = {k: _assess_one(c, plan, uset, seed) for k, c in configs.items() if k != mine}
         return by, (None if poly_c is None else _polygons(poly_c, plan, uset))
 
@@ -109,7 +110,7 @@ def _assess_all(configs: dict[int, Any], plan: Any, uset: UncertaintySet, seed: 
     by |= their_by
     out = {k: by[k] for k in configs}
     if polygons_of is not None and poly is not None and (a := out.get(polygons_of)) is not None:
-        out[polygons_of] = _with(a, *poly)
+        out[polygons_of] = _with(a, poly)
     return out
 
 
@@ -118,33 +119,43 @@ def _robust_n(by: dict[int, RobustAssessment | None]) -> int | None:
     return min((k for k, a in by.items() if a is not None and a.holds_worst), default=None)
 
 
-def _polygons(c: Any, plan: Any, uset: UncertaintySet) -> tuple[Any, Any, float]:
+class Polygons(NamedTuple):
+    """A configuration's COM robustness polygons and the seconds they took."""
+
+    polygon: ComPolygon
+    """The other quantities at their worst."""
+    nominal: ComPolygon
+    """The other quantities nominal."""
+    seconds: float
+
+
+def _polygons(c: Any, plan: Any, uset: UncertaintySet) -> Polygons:
     """Configuration c's (of the plan's part, screws, cup and config) COM polygons and the seconds they took."""
     return _polygons_of(c.points, c.normals, plan.part, plan.screws, plan.cup, plan.config, uset)
 
 
 def _polygons_of(points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh, screws: Sequence[Screw], cup: CupModel,
-                 config: Config, uset: UncertaintySet) -> tuple[Any, Any, float]:
+                 config: Config, uset: UncertaintySet) -> Polygons:
     """The COM polygons (others at their worst, others nominal) and the seconds they took."""
     from vacfix.assess import compliance_params
 
     t0 = time.perf_counter()
     poly, poly_nominal = com_polygons(_kind(config), points, normals, part.com, part.mass_kg, screws,
                                       params=compliance_params(cup, config), f_max=cup.f_max_n, press_n=config.press_n, uset=uset)
-    return poly, poly_nominal, time.perf_counter() - t0
+    return Polygons(poly, poly_nominal, time.perf_counter() - t0)
 
 
-def _with(a: RobustAssessment, poly: Any, poly_nominal: Any, seconds: float) -> RobustAssessment:
+def _with(a: RobustAssessment, poly: Polygons) -> RobustAssessment:
     """The assessment with its COM polygons."""
     samples = {**a.samples, "polygon_directions": a.uncertainty.polygon_directions}
-    return dataclasses.replace(a, polygon=poly, polygon_nominal=poly_nominal, samples=samples, notes=(*a.notes, POLYGON_NOTE),
-                               time_s=a.time_s + seconds)
+    return dataclasses.replace(a, polygon=poly.polygon, polygon_nominal=poly.nominal, samples=samples, notes=(*a.notes, POLYGON_NOTE),
+                               time_s=a.time_s + poly.seconds)
 
 
 def with_polygons(a: RobustAssessment, points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh,
                   screws: Sequence[Screw], cup: CupModel, config: Config) -> RobustAssessment:
     """The assessment with its COM robustness polygons (others at their worst, others nominal)."""
-    return _with(a, *_polygons_of(points, normals, part, screws, cup, config, a.uncertainty))
+    return _with(a, _polygons_of(points, normals, part, screws, cup, config, a.uncertainty))
 
 
 def _hints(robust_n: int | None, config: Config, mode: str, found: bool) -> list[str]:
@@ -301,7 +312,7 @@ def plan_robust(
     choice = choose_robust(by)
     pick = choice.n
     if pick is not None and (c := by_n.get(pick)) is not None and (a := by.get(pick)) is not None:
-        by[pick] = _with(a, *_polygons(c, nominal, uset))
+        by[pick] = _with(a, _polygons(c, nominal, uset))
     robust_n = _robust_n(by)
 
     nom, nom_points = _nominal_over_set(nominal, by_n, by, uset, seed)

@@ -26,7 +26,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 from vacfix import _warmup
-from vacfix._cores import allowed_threads, usable_cores
+from vacfix._cores import cores_to_use
 from vacfix._jit import work_clock
 from vacfix.search import kernels
 from vacfix.search.heap import State, transfer
@@ -168,7 +168,7 @@ def threads() -> int:
     child still compiles the report's kernels on the other core (a second thread would only slow it)."""
     if _warmup.running():
         return 1
-    return min(WORKERS, allowed_threads() or usable_cores())
+    return min(WORKERS, cores_to_use())
 
 
 def _grown(states: list[State], status: dict[int, int]) -> list[State]:
