@@ -8,6 +8,8 @@ Sections (each row runs in its own subprocess, so its time and peak memory are i
 
 * ``plan``: mesh loaded -> plan on the bundled example and every shared mesh, both profiles, with
   the default time limit and run to proof; where the time goes; whether the proof completed.
+* ``end-to-end``: ``vacfix plan ... --time-limit 0`` on the example and every shared mesh, the whole
+  command (start-up, the searches to proof, the robustness check, every file of the plan folder).
 * ``first-run``: ``vacfix demo`` end to end with a fresh numba cache (the first run after
   ``pip install``, compilation included) and warm; the compilation alone.
 * ``search``: the 3-module search on flat plates of growing size (500 -> 5,000 candidates), to
@@ -37,7 +39,7 @@ REPO = Path(__file__).resolve().parents[1]
 MESHES = REPO.parent / "shared" / "meshes"
 PROOF_CAP_S = 120.0
 """The 'to proof' rows stop here (the row then says 'no' under proven and gives the gap)."""
-SECTIONS = ("plan", "first-run", "search", "candidates", "report", "robust", "access", "batch")
+SECTIONS = ("plan", "end-to-end", "first-run", "search", "candidates", "report", "robust", "access", "batch")
 
 
 # --- child side ------------------------------------------------------------------------
@@ -314,6 +316,38 @@ def _plan_headline(folder: Path) -> str:
         return "no plan"
 
 
+def section_end_to_end(quick: bool, results: dict[str, Any]) -> list[str]:
+    """Every golden part through the whole command, to proof: ``vacfix plan ... --time-limit 0`` (warm numba cache)."""
+    lines = ["## End to end, to proof (`vacfix plan ... --time-limit 0`)", "",
+             "The whole command as a user runs it, numba's cache warm: start-up, mesh, candidates, the searches to proof,",
+             "the robustness check, plan.json, the figures, the cell sheet and report.html.", "",
+             "| part | wall s | exit | plan n | every search proven | 3P search s |", "|---|---:|---:|---:|---|---:|"]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="vacfix-e2e-") as tmp:
+        # Untimed: fills numba's cache (these rows time planning, not compiling).
+        subprocess.run([sys.executable, "-m", "vacfix", "demo", "--out", str(Path(tmp) / "warm-up"), "--quiet"], capture_output=True, cwd=tmp)
+        for case in cases(quick):
+            folder = Path(tmp) / case["name"]
+            cmd = [sys.executable, "-m", "vacfix", "plan", case["mesh"], "--screws", case["screws"], "--units", case["units"], "--up", case["up"],
+                   "--mass", str(case["mass"]), "--time-limit", "0", "--out", str(folder), "--quiet"]
+            t0 = time.perf_counter()
+            done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp)
+            wall = time.perf_counter() - t0
+            row: dict[str, Any] = {"case": case["name"], "wall_s": wall, "exit": done.returncode}
+            try:
+                plan = json.loads((folder / "plan.json").read_text(encoding="utf-8"))
+                searches = {n: c["search"] for n, c in plan["configurations"].items() if c and c.get("search")}
+                row.update(n=plan["plan"]["n"], proven=all(s["proven"] for s in searches.values()),
+                           search3_s=searches.get("3", {}).get("time_s"))
+            except (OSError, KeyError, TypeError, ValueError):
+                row.update(n=None, proven=False, search3_s=None, error=(done.stderr.strip().splitlines() or ["no plan.json"])[-1])
+            rows.append(row)
+            lines.append(f"| {case['name']} | {wall:.2f} | {done.returncode} | {_f(row['n'])} | {'yes' if row['proven'] else 'no'} | "
+                         f"{_f(row['search3_s'])} |")
+    results["end_to_end"] = rows
+    return lines
+
+
 def section_search(quick: bool, results: dict[str, Any]) -> list[str]:
     sizes = [(60, 50), (100, 70)] if quick else [(60, 50), (80, 60), (100, 70), (130, 95), (180, 130)]
     rows = []
@@ -430,10 +464,15 @@ def section_targets(results: dict[str, Any]) -> list[str]:
         v = fr.get(key, {}).get("wall_s")
         add(f"`vacfix demo` end to end, {'warm' if key == 'demo_warm' else 'first run (empty numba cache)'}", target, v,
             None if v is None else v <= limit)
-    proofs = [r for r in results.get("plan", []) if r.get("profile") == "default" and r.get("time_limit") == PROOF_CAP_S and "error" not in r]
-    for r in proofs:
-        b3 = r["by_n"].get("3", {})
-        add(f"{r['case']}: default profile to proof", "<= 10 s, gap 0", r["plan_s"], bool(b3.get("proven", True)) and r["plan_s"] <= 10.0)
+    for r in results.get("end_to_end", []):
+        add(f"{r['case']}: `vacfix plan --time-limit 0` end to end (to proof, robustness, report)", "<= 10 s, gap 0", r["wall_s"],
+            bool(r["proven"]) and r["exit"] in (0, 1) and r["wall_s"] <= 10.0)
+    if not results.get("end_to_end"):
+        proofs = [r for r in results.get("plan", []) if r.get("profile") == "default" and r.get("time_limit") == PROOF_CAP_S and "error" not in r]
+        for r in proofs:
+            b3 = r["by_n"].get("3", {})
+            add(f"{r['case']}: default profile, mesh loaded -> plan, to proof", "<= 10 s, gap 0", r["plan_s"],
+                bool(b3.get("proven", True)) and r["plan_s"] <= 10.0)
     pp = _row(results, "example", "paper", False)
     ppp = _row(results, "example", "paper", True)
     add("example, paper profile (3 s limit)", "<= 5 s", pp and pp["plan_s"], pp and pp["plan_s"] <= 5.0)
@@ -493,6 +532,8 @@ def main() -> int:
             part = section_plan(args.quick, results)
         elif name == "first-run":
             part = section_first_run(args.quick, results)
+        elif name == "end-to-end":
+            part = section_end_to_end(args.quick, results)
         elif name == "search":
             part = section_search(args.quick, results)
         else:
