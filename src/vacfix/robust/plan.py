@@ -26,7 +26,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import trimesh
@@ -39,7 +39,7 @@ from vacfix.inputs.screws import Screw
 from vacfix.results import fmt_press
 from vacfix.robust.cases import robust_params, vertex_loads
 from vacfix.robust.choose import choose_robust
-from vacfix.robust.polygon import POLYGON_NOTE, ComPolygon, com_polygons
+from vacfix.robust.configs import add_polygons, assess_configurations, judge_kind, polygons, with_polygons
 from vacfix.robust.robustness import MODES, Robustness
 from vacfix.robust.search import RobustSearch, search_robust
 from vacfix.robust.uncertainty import UncertaintySet
@@ -55,10 +55,6 @@ __all__ = ["MODES", "Robustness", "assess_plan", "check_uncertainty", "fit_mu_ra
            "search_space", "with_polygons"]
 
 
-def _kind(config: Config) -> str:
-    return "point" if config.profile == "paper" else "compliance"
-
-
 def check_uncertainty(uset: UncertaintySet, cup: CupModel, config: Config) -> None:
     """Refuse a set the judge cannot take (the plan's mu outside mu_range, a COM region that alone uses the 'moves'
     tolerance) before any work.
@@ -66,7 +62,7 @@ def check_uncertainty(uset: UncertaintySet, cup: CupModel, config: Config) -> No
     Raises:
         ConfigError: naming the flag and the fix.
     """
-    if _kind(config) == "compliance":
+    if judge_kind(config) == "compliance":
         from vacfix.assess import compliance_params
 
         robust_params(compliance_params(cup, config), uset)
@@ -79,83 +75,9 @@ def fit_mu_range(uset: UncertaintySet, mu: float) -> UncertaintySet:
     return dataclasses.replace(uset, mu_range=(min(uset.mu_range[0], mu), max(uset.mu_range[1], mu)))
 
 
-def _assess_one(c: Any, plan: Any, uset: UncertaintySet, seed: int) -> RobustAssessment | None:
-    """One configuration (of the plan's part, screws, cup and config) over the set, without polygons."""
-    if c is None:
-        return None
-    return assess_robust(c.points, c.normals, plan.part.com, plan.part.mass_kg, plan.screws, plan.cup, plan.config, uset,
-                         polygon=False, seed=seed)
-
-
-def _assess_all(configs: dict[int, Any], plan: Any, uset: UncertaintySet, seed: int, polygons_of: int | None = None
-                ) -> dict[int, RobustAssessment | None]:
-    """Each configuration over the set, configuration ``polygons_of`` with its COM polygons.
-
-    Configuration ``polygons_of`` (else the largest, the costliest) is assessed here; the others and the
-    polygons on a forked child when a second core is free (:class:`vacfix._forked.Forked`: the same result,
-    here, without one)."""
-    from vacfix._forked import Forked
-
-    present = [k for k, c in configs.items() if c is not None]
-    mine = polygons_of if polygons_of in present else max(present, default=None)
-    poly_c = configs.get(polygons_of) if polygons_of is not None else None
-
-    def theirs() -> tuple[dict[int, RobustAssessment | None], Polygons | None]:
-        by = {k: _assess_one(c, plan, uset, seed) for k, c in configs.items() if k != mine}
-        return by, (None if poly_c is None else _polygons(poly_c, plan, uset))
-
-    with Forked(theirs, allowed=None if len(present) > 1 or poly_c is not None else False) as other:
-        by = {} if mine is None else {mine: _assess_one(configs[mine], plan, uset, seed)}
-        their_by, poly = other.result()
-    by |= their_by
-    out = {k: by[k] for k in configs}
-    if polygons_of is not None and poly is not None and (a := out.get(polygons_of)) is not None:
-        out[polygons_of] = _with(a, poly)
-    return out
-
-
 def _robust_n(by: dict[int, RobustAssessment | None]) -> int | None:
     """Fewest modules whose configuration holds every screw over the set."""
     return min((k for k, a in by.items() if a is not None and a.holds_worst), default=None)
-
-
-class Polygons(NamedTuple):
-    """A configuration's COM robustness polygons and the seconds they took."""
-
-    polygon: ComPolygon
-    """The other quantities at their worst."""
-    nominal: ComPolygon
-    """The other quantities nominal."""
-    seconds: float
-
-
-def _polygons(c: Any, plan: Any, uset: UncertaintySet) -> Polygons:
-    """Configuration c's (of the plan's part, screws, cup and config) COM polygons and the seconds they took."""
-    return _polygons_of(c.points, c.normals, plan.part, plan.screws, plan.cup, plan.config, uset)
-
-
-def _polygons_of(points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh, screws: Sequence[Screw], cup: CupModel,
-                 config: Config, uset: UncertaintySet) -> Polygons:
-    """The COM polygons (others at their worst, others nominal) and the seconds they took."""
-    from vacfix.assess import compliance_params
-
-    t0 = time.perf_counter()
-    poly, poly_nominal = com_polygons(_kind(config), points, normals, part.com, part.mass_kg, screws,
-                                      params=compliance_params(cup, config), f_max=cup.f_max_n, press_n=config.press_n, uset=uset)
-    return Polygons(poly, poly_nominal, time.perf_counter() - t0)
-
-
-def _with(a: RobustAssessment, poly: Polygons) -> RobustAssessment:
-    """The assessment with its COM polygons."""
-    samples = {**a.samples, "polygon_directions": a.uncertainty.polygon_directions}
-    return dataclasses.replace(a, polygon=poly.polygon, polygon_nominal=poly.nominal, samples=samples, notes=(*a.notes, POLYGON_NOTE),
-                               time_s=a.time_s + poly.seconds)
-
-
-def with_polygons(a: RobustAssessment, points: NDArray[np.float64], normals: NDArray[np.float64], part: PosedMesh,
-                  screws: Sequence[Screw], cup: CupModel, config: Config) -> RobustAssessment:
-    """The assessment with its COM robustness polygons (others at their worst, others nominal)."""
-    return _with(a, _polygons_of(points, normals, part, screws, cup, config, a.uncertainty))
 
 
 def _hints(robust_n: int | None, config: Config, mode: str, found: bool) -> list[str]:
@@ -190,7 +112,7 @@ def assess_plan(plan: Any, uset: UncertaintySet | None = None, *, seed: int = 0,
     if progress is not None:
         progress(f"robustness: the plan's configurations over the uncertainty set ({u.describe()})")
     n = plan.chosen_n
-    by = _assess_all(plan.by_n, plan, u, seed, polygons_of=n)
+    by = assess_configurations(plan.by_n, plan, u, seed, polygons_of=n)
     choice = choose_robust(by, n)
     robust_n = _robust_n(by)
     messages = list(choice.messages)
@@ -226,7 +148,7 @@ def _robust_searches(space: SearchSpace, plan: Any, uset: UncertaintySet, say: P
     from vacfix.selection import TimeShare, search_each_n
 
     cfg, cup, part = plan.config, plan.cup, plan.part
-    kind = _kind(cfg)
+    kind = judge_kind(cfg)
     params = compliance_params(cup, cfg)
     prm = robust_params(params, uset) if kind == "compliance" else params
     vl = vertex_loads(part.mass_kg, part.com, plan.screws, uset, (prm.move_tol_mm, prm.tilt_tol_deg))
@@ -308,11 +230,11 @@ def plan_robust(
     warnings = list(nominal.part.warnings) + screw_warnings(nominal.part, nominal.screws)
     by_n, outcomes = _robust_configurations(nominal, sel, sub, searches, warnings)
     say("robust: every configuration over the uncertainty set")
-    by = _assess_all(by_n, nominal, uset, seed)
+    by = assess_configurations(by_n, nominal, uset, seed)
     choice = choose_robust(by)
     pick = choice.n
     if pick is not None and (c := by_n.get(pick)) is not None and (a := by.get(pick)) is not None:
-        by[pick] = _with(a, _polygons(c, nominal, uset))
+        by[pick] = add_polygons(a, polygons(c, nominal, uset))
     robust_n = _robust_n(by)
 
     nom, nom_points = _nominal_over_set(nominal, by_n, by, uset, seed)
