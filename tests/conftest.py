@@ -75,3 +75,23 @@ def _forget_signals():
 
     signals._received.clear()
     signals._delivered.clear()
+
+
+@pytest.fixture
+def fork_deliveries(monkeypatch):
+    """Fork forced on (vacfix._forked.fork_allowed), and per Forked.result call whether the child delivered it
+    (False: no child, or the parent did the child's share again after it failed). Set ``fork_allowed`` to
+    ``lambda: False`` on ``vacfix._forked`` to compare with one process."""
+    import vacfix._forked
+
+    delivered: list[bool] = []
+    real = vacfix._forked.Forked.result
+
+    def spy(self):
+        got = real(self)
+        delivered.append(self.delivered)
+        return got
+
+    monkeypatch.setattr(vacfix._forked.Forked, "result", spy)
+    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
+    return delivered

@@ -93,24 +93,14 @@ def _without_times(x):
     return [_without_times(v) for v in x] if isinstance(x, list) else x
 
 
-def test_the_assessment_shared_with_a_forked_child_is_the_one_made_in_one_process(part, tmp_path, monkeypatch):
+def test_the_assessment_shared_with_a_forked_child_is_the_one_made_in_one_process(part, tmp_path, monkeypatch, fork_deliveries):
     import vacfix._forked
 
-    delivered = []
-    real = vacfix._forked.Forked.result
-
-    def spy(self):
-        got = real(self)
-        delivered.append(self.delivered)
-        return got
-
-    monkeypatch.setattr(vacfix._forked.Forked, "result", spy)
-    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
     assert main(plan_args(part, tmp_path / "split", "--no-report")) in (0, 1)
-    assert delivered == [True]  # the other configuration and the chosen one's COM polygons came from a child
+    assert fork_deliveries == [True]  # the other configuration and the chosen one's COM polygons came from a child
     monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
     assert main(plan_args(part, tmp_path / "alone", "--no-report")) in (0, 1)
-    assert delivered == [True, False]
+    assert fork_deliveries == [True, False]
     split, alone = (json.loads((tmp_path / name / "plan.json").read_text()) for name in ("split", "alone"))
     assert split["robustness"]["configurations"].keys() == {"2", "3"}
     chosen = split["robustness"]["configurations"][str(split["robustness"]["chosen_n"])]

@@ -85,13 +85,7 @@ def test_interrupt_while_the_figures_are_drawn_on_two_cores(tmp_path):
         pytest.skip("one core: vacfix forks no child to draw figures")
     out = tmp_path / "demo"
     proc = spawn("demo", "--out", str(out), "--nmax", "2")
-    assert proc.stderr is not None
-    seen = []
-    for line in proc.stderr:
-        seen.append(line)
-        if "drawing the figures" in line:
-            break
-    assert any("drawing the figures" in ln for ln in seen), "".join(seen)
+    _read_until(proc, "drawing the figures")
     deadline = time.monotonic() + 30
     while not _children(proc.pid) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.02)
@@ -104,6 +98,17 @@ def test_interrupt_while_the_figures_are_drawn_on_two_cores(tmp_path):
     assert one_line(rest) == "vacfix: interrupted; nothing was written"
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
     assert not _still_running(str(out))
+
+
+def _read_until(proc: subprocess.Popen[str], text: str) -> None:
+    """Read the command's progress lines until one holds text."""
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if text in line:
+            return
+    raise AssertionError(f"no progress line with {text!r}: " + "".join(seen))
 
 
 def _children(pid: int) -> list[int]:
@@ -126,13 +131,7 @@ def test_interrupt_during_the_long_search_is_prompt(tmp_path):
     # reports progress about every second, so an interrupt takes effect at the next step.
     out = tmp_path / "demo"
     proc = spawn("demo", "--out", str(out), "--no-report", "--nmin", "3", "--time-limit", "0")
-    assert proc.stderr is not None
-    seen = []
-    for line in proc.stderr:
-        seen.append(line)
-        if "configurations scored" in line:
-            break
-    assert any("configurations scored" in ln for ln in seen), "".join(seen)
+    _read_until(proc, "configurations scored")
     proc.send_signal(signal.SIGINT)
     _, rest = proc.communicate(timeout=120)
     assert proc.returncode == 130, rest

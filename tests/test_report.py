@@ -89,26 +89,16 @@ def test_twice_on_the_same_plan_gives_the_same_bytes(example, tmp_path):
         assert (tmp_path / p.name).read_bytes() == p.read_bytes(), p.name
 
 
-def test_figures_drawn_on_a_forked_child_are_the_bytes_drawn_in_one_process(example, tmp_path, monkeypatch):
+def test_figures_drawn_on_a_forked_child_are_the_bytes_drawn_in_one_process(example, tmp_path, monkeypatch, fork_deliveries):
     import vacfix._forked
 
     pf, out, paths, (vertices, faces) = example
-    delivered = []
-    real = vacfix._forked.Forked.result
-
-    def spy(self):
-        got = real(self)
-        delivered.append(self.delivered)
-        return got
-
     for name in ("split", "alone"):
         (tmp_path / name).mkdir()
-    monkeypatch.setattr(vacfix._forked.Forked, "result", spy)
-    monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: True)
     split = write_report_files(pf, tmp_path / "split", vertices, faces)
     monkeypatch.setattr(vacfix._forked, "fork_allowed", lambda: False)
     alone = write_report_files(pf, tmp_path / "alone", vertices, faces)
-    assert delivered == [True, False]  # the child drew its share (not the parent again after a failure), then no child
+    assert fork_deliveries == [True, False]  # the child drew its share (not the parent again after a failure), then no child
     assert [p.name for p in split] == [p.name for p in alone] == [p.name for p in paths]
     for a, b in zip(split, alone):
         assert a.read_bytes() == b.read_bytes(), a.name
