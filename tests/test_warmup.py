@@ -135,3 +135,18 @@ def test_compiling_does_not_use_up_the_next_searchs_time(monkeypatch):
     search_each_n(Config(time_limit_s=3.0, n_min=2, n_max=3), one, lambda w: w)
     assert shares[2] == pytest.approx(3.0 * 1.0 / 3.5, abs=0.05)
     assert shares[3] == pytest.approx(3.0 - 0.5)
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_a_first_run_says_it_is_compiling(monkeypatch, tmp_path, capsys, warm):
+    from vacfix import _warmup, _warmup_child
+    from vacfix.cli.main import main
+
+    started = []
+    monkeypatch.setattr(_warmup, "enabled", lambda: True)
+    monkeypatch.setattr(_warmup_child, "cache_is_warm", lambda: warm)
+    monkeypatch.setattr(_warmup, "start", lambda: started.append(1) or True)  # no child: nothing waits for one
+    assert main(["demo", "--out", str(tmp_path / "o"), "--nmax", "2", "--no-report", "--time-limit", "0.3"]) in (0, 1)
+    err = capsys.readouterr().err
+    assert ("compiling its kernels on both cores" in err) is (not warm)
+    assert started == ([] if warm else [1])

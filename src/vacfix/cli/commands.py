@@ -122,8 +122,9 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
         from vacfix import _warmup, _warmup_child
 
-        if _warmup.enabled() and not _warmup_child.cache_is_warm():
-            _warmup.start()  # a first run compiles the search's kernels on both cores
+        if _warmup.enabled() and not _warmup_child.cache_is_warm() and _warmup.start():  # compile on both cores
+            con.progress("first run since vacfix was installed or changed: compiling its kernels on both cores "
+                         "(under a minute, once; later runs load them)")
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con)
         result, rob = make_plans(args, part, inp, cfg, access, uset, con)
