@@ -162,3 +162,13 @@ def test_without_fork_the_work_runs_here(monkeypatch):
     monkeypatch.setenv("VACFIX_WORKERS", "1")  # a batch's worker: one core each
     assert not fork_allowed()
     assert not Forked(_pid_and_list).forked
+
+
+def test_a_closed_stdout_does_not_stop_the_fork(monkeypatch):
+    import io
+
+    gone = io.StringIO()
+    gone.close()
+    monkeypatch.setattr("sys.stdout", gone)
+    with Forked(_pid_and_list, allowed=True) as job:
+        assert job.result()[0] != PARENT and job.delivered

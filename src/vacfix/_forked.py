@@ -81,8 +81,12 @@ class Forked(Generic[T]):
             read, write = os.pipe()
         except OSError:
             return
-        sys.stdout.flush()
-        sys.stderr.flush()
+        for stream in (sys.stdout, sys.stderr):  # nothing buffered twice (the child never flushes: os._exit)
+            try:
+                if stream is not None:
+                    stream.flush()
+            except (OSError, ValueError):  # closed, or a reader that has gone: not the child's business
+                pass
         parent = os.getpid()
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM}) if blockable else None
         try:
