@@ -209,9 +209,10 @@ def point_cases(cols: NDArray[np.float64], sel: NDArray[np.int64], eta: NDArray[
         if bounding:
             e0 = amp * (norm(b0[case], 0, 6) * eta_y + eps_g * norm(f0, 0, n))
             e1 = amp * (norm(b1[case], 0, 6) * eta_y + eps_g * norm(f1, 0, n))
-        if record:
-            f_out[case, 0, :n] = f0
-            f_out[case, 1, :n] = f1
+        if record:  # element by element: a slice assignment from an array compiles numba's shape-error message (2.4 s)
+            for j in range(n):
+                f_out[case, 0, j] = f0[j]
+                f_out[case, 1, j] = f1[j]
         best, cup = _first_overload(f0, f1, e0, e1, f_max)
         out[case, 0] = best
         out[case, 1] = 1 if cup >= 0 else 0
