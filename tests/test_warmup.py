@@ -41,9 +41,10 @@ for kind in ("compliance", "point"):
 screws = [Screw(str(k), np.array([float(10 * k), 5.0, 30.0]), np.array([0.0, 0.0, -1.0])) for k in range(case.loads.n_screws)]
 assess(s.points[res.config], s.normals[res.config], s.com, screws, case.loads, SGB10, Config())
 out = {}
-for name, d in [("consider", kernels.consider), ("refine", kernels.refine), ("judge_cases", judge_cases), ("point_cases", point_cases),
+(expand_loop, _), = kernels._expand_loop._compiled.values()
+for name, d in [("consider", kernels.consider), ("judge_cases", judge_cases), ("point_cases", point_cases),
                 ("moment_caps", moment_caps), ("evaluate_configuration", evaluate_configuration), ("offer", kernels.offer),
-                ("expand", kernels.expand)]:
+                ("expand", expand_loop)]:
     st = d.stats
     out[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]
 print("RESULT " + json.dumps(out))
@@ -69,7 +70,7 @@ def test_the_child_compiles_what_a_search_then_loads(tmp_path):
     stats = json.loads(next(line for line in run.stdout.splitlines() if line.startswith("RESULT "))[7:])
     # Loaded (a hit) when called from Python or from a kernel compiled here; never compiled here (a miss).
     # (The exact judge, the group bound and the leaves' loop are inlined into consider, offer and expand.)
-    loaded = ["consider", "refine", "judge_cases", "point_cases", "moment_caps", "evaluate_configuration"]
+    loaded = ["consider", "judge_cases", "point_cases", "moment_caps", "evaluate_configuration"]
     for name in loaded:
         hits, misses = stats[name]
         assert misses == 0 and hits >= 1, (name, hits, misses)
@@ -88,9 +89,9 @@ def test_wait_returns_when_the_child_ends_without_its_marker(tmp_path, monkeypat
     waited = time.monotonic() - t0
     assert waited < 30.0
     assert _jit.compile_seconds() - before >= 0.9 * waited
-    (tmp_path / "refine").touch()
+    (tmp_path / "report").touch()
     t0 = time.monotonic()
-    _warmup.wait("refine", timeout=60.0)  # its marker is there: no wait at all
+    _warmup.wait("report", timeout=60.0)  # its marker is there: no wait at all
     assert time.monotonic() - t0 < 0.5
     child.wait()
 

@@ -152,6 +152,75 @@ def jit_inline(func: F) -> F:
     return cast(F, _plain_calls(_njit(cache=True, nogil=True, inline="always")(func)))
 
 
+class CallingKernel:
+    """A kernel made by :func:`jit_calling`: call it as the function; :meth:`prepare` compiles it only."""
+
+    def __init__(self, func: Callable[..., Any], signature: Callable[..., Any]) -> None:
+        import threading
+
+        self.func = func
+        self.signature = signature
+        self.__doc__ = func.__doc__
+        self._compiled: dict[tuple[Any, ...], list[Any]] = {}  # types -> [kernel, the callees (ids) it has been called with]
+        self._lock = threading.Lock()
+
+    def prepare(self, *args: Any) -> Any:
+        """The compiled kernel for these arguments' types (compiled, or loaded from the cache, now), not
+        the kernels it calls."""
+        return self._entry(args)[0] if _njit is not None else self.func
+
+    def __call__(self, *args: Any) -> Any:
+        if _njit is None:
+            return self.func(*args)
+        entry = self._entry(args)
+        callees = tuple(id(a) for a in args if callable(a))
+        if callees not in entry[1]:
+            with self._lock:
+                _load_callees(entry[0], args)
+                entry[1].add(callees)
+        return entry[0](*args)
+
+    def _entry(self, args: tuple[Any, ...]) -> list[Any]:
+        from numba import typeof, types
+
+        key = tuple(typeof(a) for a in args if not callable(a))  # the kernels it calls are not part of the key
+        entry = self._compiled.get(key)
+        if entry is None:
+            with self._lock:  # the search's two threads make their first call at once
+                entry = self._compiled.get(key)
+                if entry is None:
+                    entry = self._compiled[key] = [_njit(self.signature(types, *key), cache=True, nogil=True)(self.func), set()]
+        return entry
+
+
+def _load_callees(kernel: Any, args: tuple[Any, ...]) -> None:
+    """Compile or load each kernel that ``kernel`` calls through a pointer as a call from Python would:
+    by its argument types alone. Made into a function pointer first, numba would compile a called kernel
+    under its signature with the return type, a key of its own in the disk cache: a second compile of a
+    kernel that the cache (or the warm-up child) already holds under its argument types."""
+    from numba import types
+
+    (sig,) = kernel.signatures
+    for arg, param in zip(args, kernel.overloads[sig].signature.args):
+        if callable(arg) and isinstance(param, types.FunctionType) and hasattr(arg, "compile"):
+            arg.compile(tuple(param.signature.args))
+
+
+def jit_calling(func: Callable[..., Any], signature: Callable[..., Any]) -> CallingKernel:
+    """As :func:`jit`, for a kernel whose last arguments are kernels it calls: it calls them through
+    function pointers (numba's first-class functions) instead of linking their code into its own.
+
+    numba links a called kernel's library into the caller and optimises the whole again, so a loop
+    that calls the search's two largest kernels took 6-8 s to compile, and could start only once both
+    were compiled (measured on the demo's first run). Calling through pointers, the loop compiles on
+    its own in about a second, at any time.
+
+    ``signature(types, *data_types)`` gives the numba signature for the types of the data arguments
+    (all but the kernels; ``types`` is ``numba.types``); the kernel is compiled (cached on disk) once
+    per such types. Without numba the function runs as plain Python."""
+    return CallingKernel(func, signature)
+
+
 def _plain_calls(dispatcher: Any) -> Any:
     """Type calls from other kernels with the arguments' plain types (numba's Literal[int](6) as int64)."""
     from numba.core import types

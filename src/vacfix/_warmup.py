@@ -8,17 +8,18 @@ the kernels the main process needs *later*, on a tiny problem built by the
 same code (so the compiled types are the same), and leaves a marker file in
 FOLDER after each phase:
 
-1. ``parts``: what the exact judge and the group bound share: the compliance
-   judge's case loop, the moment caps, the tipping check.
+1. ``parts``: the compliance judge's case loop, which the exact judge and the
+   group bound share (after the moment caps and the tipping check).
 2. ``judge``: scoring one configuration (``kernels.consider``: admissibility,
    the COM margin, the exact judge with both judges' case loops, the moment
    caps, the tipping check, the incumbent's key). The main process compiles
-   the point judge (which the child reaches last), the search's setup and the
-   heap meanwhile; once ``parts`` is there, the group bound
-   (``kernels.offer``); once ``judge`` is, the main loop (``kernels.expand``,
-   which scores leaf tuples with ``consider``).
-3. ``refine``: the local moves of the seed.
-4. ``report``: the per-screw verdicts of the plan (judge, point model).
+   the access checks, the point judge (which the child reaches last), the
+   search's setup and the heap meanwhile; once ``parts`` is there, the group
+   bound (``kernels.offer``), then the main loop (``kernels.expand``), which
+   calls offer and consider through function pointers and so needs neither
+   compiled (:func:`vacfix._jit.jit_calling`). Its first call waits for
+   ``judge``.
+3. ``report``: the per-screw verdicts of the plan (judge, point model).
 
 Every numba dispatcher checks the disk cache before compiling a kernel, also
 when it is called from another kernel, so the main process loads what the
@@ -44,7 +45,7 @@ from pathlib import Path
 
 from vacfix._jit import waited_for_compile
 
-PHASES = ("parts", "judge", "refine", "report")
+PHASES = ("parts", "judge", "report")
 
 _child: subprocess.Popen[bytes] | None = None
 _folder: Path | None = None

@@ -22,9 +22,9 @@ def cache_is_warm() -> bool:
     """Whether numba's disk cache already holds kernels of the last phase (fresh for these sources)."""
     try:
         from vacfix.models.compliance_core import evaluate_configuration
-        from vacfix.search.kernels import refine
+        from vacfix.search.kernels import consider
 
-        kernels: list[Any] = [refine, evaluate_configuration]
+        kernels: list[Any] = [consider, evaluate_configuration]
         return all(bool(d._cache._cache_file._load_index()) for d in kernels)
     except Exception:  # noqa: BLE001 - numba's cache internals moved: assume cold, a warm-up is harmless
         return False
@@ -102,8 +102,6 @@ def main(folder: Path, parent: int | None = None) -> None:
     done("parts")
     kernels.consider(problem, state, pos)
     done("judge")
-    kernels.refine(problem, state, np.zeros(len(problem.pts) + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), 1)
-    done("refine")
     sel = [0, 3, 6]
     assess(space.points[sel], space.normals[sel], space.com, _screws(), judge.loads, SGB10, Config())
     done("report")

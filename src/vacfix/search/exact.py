@@ -213,6 +213,7 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         _warmup.wait("parts")
         with np.errstate(all="ignore"), suppress(ArithmeticError):
             kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), root)
+        kernels.compile_expand(problem, state)
     _warmup.wait("judge")
 
 
@@ -321,5 +322,4 @@ def _seed(space: SearchSpace, judge: Judge, n: int, problem: kernels.Problem, st
     ptr = np.zeros(c + 1, dtype=np.int64)
     ptr[1:] = np.cumsum([len(x) for x in lists])
     nbr = np.fromiter((j for x in lists for j in sorted(x)), dtype=np.int64, count=int(ptr[-1]))
-    _warmup.wait("refine")
     kernels.refine(problem, state, ptr, nbr, 20)

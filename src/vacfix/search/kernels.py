@@ -30,11 +30,13 @@ importable from here.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit, jit_inline
+from vacfix._jit import jit, jit_calling, jit_inline
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
@@ -64,7 +66,7 @@ from vacfix.search.problem import CELLS, COMPLIANCE, DISTANCE, NO_SPACING, POINT
 __all__ = [
     "BOUNDED", "CELLS", "COMPLIANCE", "CONFIGS", "DISTANCE", "DONE", "EVALUATED", "FOUND", "FULL", "LEAVES", "NO_SPACING",
     "N_IST", "POINT", "POPPED", "PRUNED", "SIZE", "STEPS", "UPDATES", "Problem", "State", "bound", "consider",
-    "enumerate_leaves", "expand", "grow", "make_state", "offer", "pop", "push", "refine", "start",
+    "compile_expand", "enumerate_leaves", "expand", "grow", "make_state", "offer", "pop", "push", "refine", "start",
 ]
 
 DONE, STEPS, FULL = 0, 1, 2
@@ -222,14 +224,14 @@ def _next(p: Problem, nodes: NDArray[np.int64], pos: NDArray[np.int64]) -> bool:
 
 
 @jit_inline
-def enumerate_leaves(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
-    """Consider every configuration of a tuple whose nodes are all leaves."""
+def enumerate_leaves(p: Problem, s: State, nodes: NDArray[np.int64], score: Callable[..., bool]) -> None:
+    """Score (with ``score``: :func:`consider`) every configuration of a tuple whose nodes are all leaves."""
     pos = np.empty(p.n, dtype=np.int64)
     s.ist[LEAVES] += 1
     if not _first(p, nodes, pos, 0):
         return
     while True:
-        consider(p, s, pos)
+        score(p, s, pos)
         if not _next(p, nodes, pos):
             return
 
@@ -276,10 +278,23 @@ LEAF_WORK = 8
 an inner tuple's children costs), so that a round's time stays near its share whatever it expands."""
 
 
-@jit
 def expand(p: Problem, s: State, max_steps: int) -> int:
     """Expand tuples, best bound first, for max_steps steps: a popped tuple is one, and a leaf tuple
-    one more per LEAF_WORK configurations it considers (at most max_steps tuples). Returns DONE, STEPS or FULL."""
+    one more per LEAF_WORK configurations it considers (at most max_steps tuples). Returns DONE, STEPS or FULL.
+
+    The compiled loop calls :func:`offer` and :func:`consider` through function pointers
+    (:func:`vacfix._jit.jit_calling`): it does not link and optimise their code again, so it compiles
+    in about a second, without waiting for them (see :mod:`vacfix._warmup`)."""
+    return _expand_loop(p, s, max_steps, offer, consider)
+
+
+def compile_expand(p: Problem, s: State) -> None:
+    """Compile (or load) :func:`expand`'s loop for this problem's types, without calling it: before
+    :func:`offer` and :func:`consider` are compiled (a call needs them)."""
+    _expand_loop.prepare(p, s, 0, offer, consider)
+
+
+def _expand(p: Problem, s: State, max_steps: int, offer: Callable[..., None], consider: Callable[..., bool]) -> int:
     n = p.n
     cap = s.heap_nodes.shape[0]
     nodes = np.empty(4, dtype=np.int64)
@@ -309,7 +324,7 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
                 split = a
         if split < 0:
             before = s.ist[CONFIGS]
-            enumerate_leaves(p, s, nodes)
+            enumerate_leaves(p, s, nodes, consider)
             work += (s.ist[CONFIGS] - before) // LEAF_WORK
             continue
         target = nodes[split]
@@ -330,6 +345,15 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
     return STEPS
 
 
+def _expand_signature(types: Any, p: Any, s: Any, steps: Any) -> Any:
+    """:func:`_expand`'s numba signature for these types of problem, state and step count."""
+    tup = types.int64[::1]
+    return types.int64(p, s, steps, types.FunctionType(types.none(p, s, tup)), types.FunctionType(types.boolean(p, s, tup)))
+
+
+_expand_loop = jit_calling(_expand, _expand_signature)
+
+
 def start(p: Problem, s: State) -> None:
     """Seed the heap with the root tuple (root repeated n times).
 
@@ -337,10 +361,12 @@ def start(p: Problem, s: State) -> None:
     offer(p, s, np.zeros(4, dtype=np.int64))
 
 
-@jit
 def refine(p: Problem, s: State, nbr_ptr: NDArray[np.int64], nbr: NDArray[np.int64], rounds: int) -> int:
     """Local search from the incumbent: move one module at a time to a neighbouring candidate
-    while that improves the key. Returns the number of improvements."""
+    while that improves the key. Returns the number of improvements.
+
+    Plain Python around the compiled :func:`consider` (a few thousand calls of about 10 us): a compiled
+    loop would link and optimise consider's code again, about 4 s of a first run's compiling."""
     n = p.n
     pos = np.empty(n, dtype=np.int64)
     improved = 0
@@ -349,19 +375,12 @@ def refine(p: Problem, s: State, nbr_ptr: NDArray[np.int64], nbr: NDArray[np.int
             return improved
         any_better = False
         for j in range(n):
-            for a in range(n):
-                pos[a] = s.inc_pos[a]
-            base = s.inc_pos[j]
-            for q in range(nbr_ptr[base], nbr_ptr[base + 1]):
+            base = int(s.inc_pos[j])
+            for q in range(int(nbr_ptr[base]), int(nbr_ptr[base + 1])):
                 cand = nbr[q]
-                clash = False
-                for a in range(n):
-                    if a != j and s.inc_pos[a] == cand:
-                        clash = True
-                if clash:
+                if any(a != j and s.inc_pos[a] == cand for a in range(n)):
                     continue
-                for a in range(n):
-                    pos[a] = s.inc_pos[a]
+                pos[:] = s.inc_pos[:n]
                 pos[j] = cand
                 if consider(p, s, pos):
                     any_better = True
