@@ -42,8 +42,8 @@ screws = [Screw(str(k), np.array([float(10 * k), 5.0, 30.0]), np.array([0.0, 0.0
 assess(s.points[res.config], s.normals[res.config], s.com, screws, case.loads, SGB10, Config())
 out = {}
 (expand_loop, _), = kernels._expand_loop._compiled.values()
-for name, d in [("consider", kernels.consider), ("judge_cases", judge_cases), ("point_cases", point_cases),
-                ("moment_caps", moment_caps), ("evaluate_configuration", evaluate_configuration), ("offer", kernels.offer),
+for name, d in [("consider", kernels.CONSIDER[0]), ("judge_cases", judge_cases), ("point_cases", point_cases),
+                ("moment_caps", moment_caps), ("evaluate_configuration", evaluate_configuration), ("offer", kernels.OFFER[0]),
                 ("expand", expand_loop)]:
     st = d.stats
     out[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]

@@ -22,9 +22,10 @@ def cache_is_warm() -> bool:
     """Whether numba's disk cache already holds kernels of the last phase (fresh for these sources)."""
     try:
         from vacfix.models.compliance_core import evaluate_configuration
-        from vacfix.search.kernels import consider
+        from vacfix.search.kernels import CONSIDER
+        from vacfix.search.problem import COMPLIANCE
 
-        kernels: list[Any] = [consider, evaluate_configuration]
+        kernels: list[Any] = [CONSIDER[COMPLIANCE], evaluate_configuration]
         return all(bool(d._cache._cache_file._load_index()) for d in kernels)
     except Exception:  # noqa: BLE001 - numba's cache internals moved: assume cold, a warm-up is harmless
         return False

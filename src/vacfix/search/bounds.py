@@ -274,37 +274,53 @@ def _decisive(s: State, worst: float) -> None:
 
 
 @jit_inline
-def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
-    """An upper bound on the worst press of every configuration in the tuple; the load case that set the
-    judge's part of it in s.ist[DECISIVE] (-1 when the judge did not run)."""
+def bound_compliance(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
+    """An upper bound on the compliance judge's worst press of every configuration in the tuple; the load
+    case that set the judge's part of it in s.ist[DECISIVE] (-1 when the judge did not run)."""
     n = p.n
     sel = nodes[:n]
     s.ist[DECISIVE] = -1
-    if p.judge == COMPLIANCE:
-        node_boxes(p, s, nodes)
-        ub = tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
-        if ub < bar:
-            return ub
-        kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
-        for i in range(6):
-            for j in range(i + 1):
-                t = 0.0
-                for c in range(n):
-                    t += p.node_mat[sel[c], i, j]
-                ksum[i, j] = t
-        if inverse_spd(ksum, kinv, work) > 0.0:
-            if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps, s.vec):
-                node_boxes(p, s, nodes)
-                ub = min(ub, tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, True, bar))
-                if ub < bar:
-                    return ub
-            worst = judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out, record=False,
-                                u_out=p.dummy3, w_out=p.dummy4, scratch=s.vec)
-            _decisive(s, worst)
-            ub = min(ub, worst)
-        if n == 2:
-            ub = min(ub, energy_bound(p, nodes))
+    node_boxes(p, s, nodes)
+    ub = tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
+    if ub < bar:
         return ub
-    worst = point_cases(p.node_cols, sel, p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False, f_out=p.dummy3)
+    kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
+    for i in range(6):
+        for j in range(i + 1):
+            t = 0.0
+            for c in range(n):
+                t += p.node_mat[sel[c], i, j]
+            ksum[i, j] = t
+    if inverse_spd(ksum, kinv, work) > 0.0:
+        if moment_caps(kinv, sel, p.node_geo, p.w0, p.prm, s.caps, s.vec):
+            node_boxes(p, s, nodes)
+            ub = min(ub, tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, True, bar))
+            if ub < bar:
+                return ub
+        worst = judge_cases(kinv, p.node_wmap, sel, p.node_geo, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out, record=False,
+                            u_out=p.dummy3, w_out=p.dummy4, scratch=s.vec)
+        _decisive(s, worst)
+        ub = min(ub, worst)
+    if n == 2:
+        ub = min(ub, energy_bound(p, nodes))
+    return ub
+
+
+@jit_inline
+def bound_point(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
+    """As :func:`bound_compliance`, for the paper's point model."""
+    s.ist[DECISIVE] = -1
+    worst = point_cases(p.node_cols, nodes[: p.n], p.node_eta, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False,
+                        f_out=p.dummy3)
     _decisive(s, worst)
     return worst
+
+
+@jit_inline
+def bound(p: Problem, s: State, nodes: NDArray[np.int64], bar: float) -> float:
+    """The bound of the problem's judge (:func:`bound_compliance` or :func:`bound_point`). The search's
+    kernels call the one of their judge (search/kernels.py), so that a default-profile run does not
+    compile the point model into them."""
+    if p.judge == COMPLIANCE:
+        return bound_compliance(p, s, nodes, bar)
+    return bound_point(p, s, nodes, bar)

@@ -33,7 +33,6 @@ from vacfix import _warmup
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
-from vacfix.models.point_core import point_cases
 from vacfix.search import bounds, driver, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.driver import Deadline, Progress
@@ -191,14 +190,10 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     wait for it.
 
     Called here from Python (on the root tuple), with the same types as from the search's kernels:
-    the point judge (the child's scoring reaches it last and finds it in the cache), the parts of the
-    group bound and the heap of its own, then the group bound once the parts it shares are cached."""
+    the parts of the group bound and the heap of its own, then the group bound once the parts it
+    shares are cached, then the main loop (which needs neither compiled)."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
-        first = np.arange(problem.n, dtype=np.int64)
-        with np.errstate(all="ignore"), suppress(ArithmeticError):
-            point_cases(problem.cols, first, problem.zero1, problem.w0, problem.w1, state.order, float(problem.prm[0]), -math.inf,
-                        out=state.out, record=False, f_out=problem.dummy3)
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
         bounds.node_boxes(problem, state, root)

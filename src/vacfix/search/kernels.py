@@ -40,7 +40,7 @@ from vacfix._jit import jit, jit_calling, jit_inline
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
-from vacfix.search.bounds import bound, margin_bound, tipping, tuple_feasible
+from vacfix.search.bounds import bound, bound_compliance, bound_point, margin_bound, tipping, tuple_feasible
 from vacfix.search.constraints import margin_of
 from vacfix.search.heap import (
     BOUNDED,
@@ -78,32 +78,45 @@ complete), its step budget used, or the heap full."""
 
 
 @jit_inline
-def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> float:
-    """The judge's worst press of the configuration at tree positions pos (early stop below bar)."""
-    if p.judge == COMPLIANCE:
-        kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
-        for i in range(6):
-            for j in range(i + 1):
-                t = 0.0
-                for c in range(p.n):
-                    t += p.mat[pos[c], i, j]
-                ksum[i, j] = t
-        if inverse_spd(ksum, kinv, work) <= 0.0:
-            return 0.0
-        if bar > -math.inf and moment_caps(kinv, pos, p.geo0, p.w0, p.prm, s.caps, s.vec):
-            n = p.n
-            boxes = s.xy[:n]
-            for a in range(n):
-                for i in range(3):
-                    boxes[a, i] = p.pts[pos[a], i]
-                    boxes[a, i + 3] = p.pts[pos[a], i]
-                s.vec[32 + a] = p.cand_nz[pos[a]]
-            t = tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True, bar)
-            if t < bar:
-                return t
-        return judge_cases(kinv, p.wmap, pos, p.geo0, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out, record=False, u_out=p.dummy3,
-                           w_out=p.dummy4, scratch=s.vec)
+def _judge_compliance(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> float:
+    """The compliance judge's worst press of the configuration at tree positions pos (early stop below bar)."""
+    kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
+    for i in range(6):
+        for j in range(i + 1):
+            t = 0.0
+            for c in range(p.n):
+                t += p.mat[pos[c], i, j]
+            ksum[i, j] = t
+    if inverse_spd(ksum, kinv, work) <= 0.0:
+        return 0.0
+    if bar > -math.inf and moment_caps(kinv, pos, p.geo0, p.w0, p.prm, s.caps, s.vec):
+        n = p.n
+        boxes = s.xy[:n]
+        for a in range(n):
+            for i in range(3):
+                boxes[a, i] = p.pts[pos[a], i]
+                boxes[a, i + 3] = p.pts[pos[a], i]
+            s.vec[32 + a] = p.cand_nz[pos[a]]
+        t = tipping(p, boxes, s.vec[32 : 32 + n], s.caps, True, bar)
+        if t < bar:
+            return t
+    return judge_cases(kinv, p.wmap, pos, p.geo0, p.w0, p.w1, s.order, p.prm, bar=bar, out=s.out, record=False, u_out=p.dummy3,
+                       w_out=p.dummy4, scratch=s.vec)
+
+
+@jit_inline
+def _judge_point(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> float:
+    """The point model's worst press of the configuration at tree positions pos (early stop below bar)."""
     return point_cases(p.cols, pos, p.zero1, p.w0, p.w1, s.order, p.prm[0], bar, out=s.out, record=False, f_out=p.dummy3)
+
+
+@jit_inline
+def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> float:
+    """The problem's judge (:func:`_judge_compliance` or :func:`_judge_point`), for callers outside the
+    search's kernels (tests); each of those calls the one of its judge (:func:`_consider_for`)."""
+    if p.judge == COMPLIANCE:
+        return _judge_compliance(p, s, pos, bar)
+    return _judge_point(p, s, pos, bar)
 
 
 @jit
@@ -152,49 +165,64 @@ def _sort_tuple(nodes: NDArray[np.int64], n: int) -> None:
             j -= 1
 
 
-@jit
+def _consider_for(judge: int) -> Callable[[Problem, State, NDArray[np.int64]], bool]:
+    """:func:`consider` compiled for one judge (a constant of the closure: numba compiles only that judge's code)."""
+
+    @jit
+    def consider(p: Problem, s: State, pos: NDArray[np.int64]) -> bool:
+        n = p.n
+        s.ist[CONFIGS] += 1
+        if not _admissible(p, pos):
+            return False
+        xy = s.xy[:n, :2]
+        ids = s.ids[:n]
+        for a in range(n):
+            xy[a, 0] = p.pts[pos[a], 0]
+            xy[a, 1] = p.pts[pos[a], 1]
+            ids[a] = p.orig[pos[a]]
+        margin = margin_of(p.com[:2], xy, p.radius, p.hull_rule)
+        if margin < 0.0:
+            return False
+        found = s.ist[FOUND] > 0
+        qm = quantize(margin)
+        if found and quantize(margin) < s.inc_key[1] and s.inc_key[0] == math.inf:
+            return False  # an infinite worst press cannot be beaten on the press, only on the margin
+        bar = early_exit_bar(s.inc_key[0]) if found else -math.inf
+        s.ist[EVALUATED] += 1
+        if judge == COMPLIANCE:  # a constant here: the other judge's branch is not compiled
+            worst = _judge_compliance(p, s, pos, bar)
+        else:
+            worst = _judge_point(p, s, pos, bar)
+        if worst < bar:
+            # Remember which load case ruled it out: it is tried first next time.
+            for c in range(s.order.shape[0]):
+                if s.out[s.order[c], 0] == worst:
+                    _move_to_front(s.order, s.order[c])
+                    break
+            return False
+        _sort_tuple(ids, n)
+        qt = quantize(worst)
+        if found and not better(qt, qm, ids, s.inc_key[0], s.inc_key[1], s.inc_ids[:n]):
+            return False
+        for a in range(n):
+            s.inc_pos[a] = pos[a]
+            s.inc_ids[a] = ids[a]
+        s.inc_key[0] = qt
+        s.inc_key[1] = qm
+        s.ist[FOUND] = 1
+        s.ist[UPDATES] += 1
+        return True
+
+    return consider
+
+
+CONSIDER = (_consider_for(COMPLIANCE), _consider_for(POINT))
+"""The compiled :func:`consider` of each judge (by the problem's ``judge`` code)."""
+
+
 def consider(p: Problem, s: State, pos: NDArray[np.int64]) -> bool:
     """Score one configuration (tree positions) and keep it if it beats the incumbent."""
-    n = p.n
-    s.ist[CONFIGS] += 1
-    if not _admissible(p, pos):
-        return False
-    xy = s.xy[:n, :2]
-    ids = s.ids[:n]
-    for a in range(n):
-        xy[a, 0] = p.pts[pos[a], 0]
-        xy[a, 1] = p.pts[pos[a], 1]
-        ids[a] = p.orig[pos[a]]
-    margin = margin_of(p.com[:2], xy, p.radius, p.hull_rule)
-    if margin < 0.0:
-        return False
-    found = s.ist[FOUND] > 0
-    qm = quantize(margin)
-    if found and quantize(margin) < s.inc_key[1] and s.inc_key[0] == math.inf:
-        return False  # an infinite worst press cannot be beaten on the press, only on the margin
-    bar = early_exit_bar(s.inc_key[0]) if found else -math.inf
-    s.ist[EVALUATED] += 1
-    worst = _judge_exact(p, s, pos, bar)
-    if worst < bar:
-        # Remember which load case ruled it out: it is tried first next time.
-        for c in range(s.order.shape[0]):
-            if s.out[s.order[c], 0] == worst:
-                _move_to_front(s.order, s.order[c])
-                break
-        return False
-    _sort_tuple(ids, n)
-    qt = quantize(worst)
-    if found and not better(qt, qm, ids, s.inc_key[0], s.inc_key[1], s.inc_ids[:n]):
-        return False
-    for a in range(n):
-        s.inc_pos[a] = pos[a]
-        s.inc_ids[a] = ids[a]
-    s.inc_key[0] = qt
-    s.inc_key[1] = qm
-    s.ist[FOUND] = 1
-    s.ist[UPDATES] += 1
-    return True
-
+    return bool(CONSIDER[p.judge](p, s, pos))
 
 
 # --- leaves: every configuration of a tuple of leaf nodes ---
@@ -251,26 +279,42 @@ def _keep(s: State, ub: float, ubm: float) -> bool:
     return may_beat(ub, ubm, s.inc_key[0], s.inc_key[1])
 
 
-@jit
+def _offer_for(judge: int) -> Callable[[Problem, State, NDArray[np.int64]], None]:
+    """:func:`offer` compiled for one judge (a constant of the closure, as in :func:`_consider_for`)."""
+
+    @jit
+    def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
+        s.ist[BOUNDED] += 1
+        if not tuple_feasible(p, nodes):
+            s.ist[PRUNED] += 1
+            return
+        ubm = margin_bound(p, nodes)
+        if ubm < 0.0:
+            s.ist[PRUNED] += 1
+            return
+        bar = _incumbent_bar(s)
+        if judge == COMPLIANCE:
+            ub = bound_compliance(p, s, nodes, bar)
+        else:
+            ub = bound_point(p, s, nodes, bar)
+        if not _keep(s, ub, ubm):
+            s.ist[PRUNED] += 1
+            return
+        size = 0.0
+        for a in range(p.n):
+            size += p.diam[nodes[a]]
+        push(s, nodes, ub, ubm, size, s.ist[DECISIVE])
+
+    return offer
+
+
+OFFER = (_offer_for(COMPLIANCE), _offer_for(POINT))
+"""The compiled :func:`offer` of each judge (by the problem's ``judge`` code)."""
+
+
 def offer(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     """Bound a tuple and push it if it may hold a configuration ranking at or above the incumbent."""
-    s.ist[BOUNDED] += 1
-    if not tuple_feasible(p, nodes):
-        s.ist[PRUNED] += 1
-        return
-    ubm = margin_bound(p, nodes)
-    if ubm < 0.0:
-        s.ist[PRUNED] += 1
-        return
-    bar = _incumbent_bar(s)
-    ub = bound(p, s, nodes, bar)
-    if not _keep(s, ub, ubm):
-        s.ist[PRUNED] += 1
-        return
-    size = 0.0
-    for a in range(p.n):
-        size += p.diam[nodes[a]]
-    push(s, nodes, ub, ubm, size, s.ist[DECISIVE])
+    OFFER[p.judge](p, s, nodes)
 
 
 LEAF_WORK = 8
@@ -285,13 +329,13 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
     The compiled loop calls :func:`offer` and :func:`consider` through function pointers
     (:func:`vacfix._jit.jit_calling`): it does not link and optimise their code again, so it compiles
     in about a second, without waiting for them (see :mod:`vacfix._warmup`)."""
-    return _expand_loop(p, s, max_steps, offer, consider)
+    return int(_expand_loop(p, s, max_steps, OFFER[p.judge], CONSIDER[p.judge]))
 
 
 def compile_expand(p: Problem, s: State) -> None:
     """Compile (or load) :func:`expand`'s loop for this problem's types, without calling it: before
     :func:`offer` and :func:`consider` are compiled (a call needs them)."""
-    _expand_loop.prepare(p, s, 0, offer, consider)
+    _expand_loop.prepare(p, s, 0, OFFER[p.judge], CONSIDER[p.judge])
 
 
 def _expand(p: Problem, s: State, max_steps: int, offer: Callable[..., None], consider: Callable[..., bool]) -> int:
