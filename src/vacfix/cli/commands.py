@@ -105,6 +105,17 @@ def cmd_candidates(args: argparse.Namespace) -> int:
     return 0
 
 
+def _start_warmup(con: Console) -> None:
+    """On a first run, start compiling the search's kernels on the second core (vacfix._warmup): as early
+    as the command knows it will plan (the inputs and the uncertainty set take about 0.7 s to read). A
+    run that then stops on bad input ends the child with it."""
+    from vacfix import _warmup, _warmup_child
+
+    if _warmup.enabled() and not _warmup_child.cache_is_warm() and _warmup.start():
+        con.progress("first run since vacfix was installed or changed: compiling its kernels on both cores "
+                     "(under a minute, once; later runs load them)")
+
+
 def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, default_mass: float | None = None) -> int:
     """``vacfix plan``: the fixture of a mesh; exit 1 when the plan (with --robust: its worst case) fails a screw."""
     from vacfix.cli.sizes import check_sizes, check_sizes_early
@@ -114,17 +125,13 @@ def cmd_plan(args: argparse.Namespace, mesh_path: str | Path | None = None, defa
     mesh = mesh_path if mesh_path is not None else args.mesh
     if not args.screws:
         raise UsageError("vacfix plan needs --screws FILE (YAML, JSON or CSV with the screw positions)")
+    _start_warmup(con)
     inp = read_inputs(args, con, mesh)
     access = access_from_args(args, inp.cup)
     uset = read_uncertainty(args, cfg, inp, con)
     sweep_check(args, len(inp.screws.screws))
     check_sizes_early(mesh, args, cfg)
     with OutputDir(args.out, force=args.force, inputs=inp.paths, suggest=suggest_out(mesh)) as out:
-        from vacfix import _warmup, _warmup_child
-
-        if _warmup.enabled() and not _warmup_child.cache_is_warm() and _warmup.start():  # compile on both cores
-            con.progress("first run since vacfix was installed or changed: compiling its kernels on both cores "
-                         "(under a minute, once; later runs load them)")
         part = load_part(args, mesh, inp, default_mass, con)
         check_sizes(part, cfg, inp.cup, con)
         result, rob = make_plans(args, part, inp, cfg, access, uset, con)
