@@ -151,3 +151,27 @@ def test_a_first_run_says_it_is_compiling(monkeypatch, tmp_path, capsys, warm):
     err = capsys.readouterr().err
     assert ("compiling its kernels on both cores" in err) is (not warm)
     assert started == ([] if warm else [1])
+
+
+def test_the_child_waits_for_what_the_main_process_compiles(tmp_path, monkeypatch):
+    """The main process compiles the tipping check and says so; the child waits for that marker (and only so
+    long: without it, it compiles the check itself where the scoring needs it)."""
+    from vacfix import _warmup_child
+
+    monkeypatch.setattr(_warmup, "_child", None)
+    _warmup.main_done("tipping")  # no child: nothing to tell, nothing written
+    assert not any(tmp_path.iterdir())
+    t0 = time.monotonic()
+    _warmup_child._wait_for_main(tmp_path, "tipping", timeout=0.3)
+    assert 0.25 <= time.monotonic() - t0 < 5.0
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        monkeypatch.setattr(_warmup, "_child", child)
+        monkeypatch.setattr(_warmup, "_folder", tmp_path)
+        _warmup.main_done("tipping")
+        t0 = time.monotonic()
+        _warmup_child._wait_for_main(tmp_path, "tipping", timeout=60.0)
+        assert time.monotonic() - t0 < 1.0
+    finally:
+        child.kill()
+        child.wait()

@@ -8,8 +8,10 @@ the kernels the main process needs *later*, on a tiny problem built by the
 same code (so the compiled types are the same), and leaves a marker file in
 FOLDER after each phase:
 
-1. ``parts``: the compliance judge's case loop, which the exact judge and the
-   group bound share (after the moment caps and the tipping check).
+1. ``parts``: the moment caps and the compliance judge's case loop, which the
+   exact judge and the group bound share. The main process compiles the
+   tipping check meanwhile and says so (``main-tipping``, :func:`main_done`):
+   the child waits for it before it compiles the scoring, which calls it.
 2. ``judge``: scoring one configuration (``kernels.consider``: admissibility,
    the COM margin, the exact judge with both judges' case loops, the moment
    caps, the tipping check, the incumbent's key). The main process compiles
@@ -91,6 +93,12 @@ def wait(phase: str, timeout: float = 120.0) -> None:
     while not marker.exists() and _child.poll() is None and time.monotonic() < t0 + timeout:
         time.sleep(0.01)
     waited_for_compile(time.monotonic() - t0)  # time limits measure the search's work, not this
+
+
+def main_done(name: str) -> None:
+    """Tell the child that this process has compiled ``name`` (it waits for it instead of compiling it too)."""
+    if _child is not None and _folder is not None:
+        (_folder / f"main-{name}").touch()
 
 
 def stop() -> None:

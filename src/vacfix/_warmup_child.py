@@ -12,6 +12,7 @@ import os
 import sys
 import threading
 import time
+from contextlib import suppress
 from pathlib import Path
 from typing import Any
 
@@ -57,23 +58,38 @@ def _tiny_search() -> tuple[Any, Any, Any, Any]:
 
 
 def _shared_parts(problem: Any, state: Any, pos: Any) -> None:
-    """The kernels the exact judge and the group bound share (the compliance judge's case loop, the moment
-    caps, the tipping check), called as kernels.consider and kernels.offer call them."""
+    """The kernels the exact judge and the group bound share (the moment caps, the compliance judge's case
+    loop), called as kernels.consider and kernels.offer call them."""
     from vacfix.models.compliance_core import judge_cases
     from vacfix.models.softening import moment_caps
-    from vacfix.search.bounds import tipping
 
-    n = pos.size
     lower = problem.mat[pos].sum(axis=0)
     kinv = state.mats[0]
     kinv[...] = np.linalg.inv(np.tril(lower) + np.tril(lower, -1).T)
     moment_caps(kinv, pos, problem.geo0, problem.w0, problem.prm, state.caps, state.vec)
+    judge_cases(kinv, problem.wmap, pos, problem.geo0, problem.w0, problem.w1, state.order, problem.prm, bar=-math.inf,
+                out=state.out, record=False, u_out=problem.dummy3, w_out=problem.dummy4, scratch=state.vec)
+
+
+def compile_tipping(problem: Any, state: Any, pos: Any) -> None:
+    """The tipping check, called as kernels.consider and kernels.offer call it. The main process compiles
+    it (vacfix.search.exact) while this child compiles the judge's case loop, and says so (``main-tipping``)."""
+    from vacfix.search.bounds import tipping
+
+    n = pos.size
     boxes = state.xy[:n]
     boxes[:, :3] = problem.pts[pos]
     boxes[:, 3:6] = problem.pts[pos]
-    tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
-    judge_cases(kinv, problem.wmap, pos, problem.geo0, problem.w0, problem.w1, state.order, problem.prm, bar=-math.inf,
-                out=state.out, record=False, u_out=problem.dummy3, w_out=problem.dummy4, scratch=state.vec)
+    with np.errstate(all="ignore"), suppress(ArithmeticError):  # only the compiled types matter here
+        tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
+
+
+def _wait_for_main(folder: Path, name: str, timeout: float = 30.0) -> None:
+    """Wait until the main process has compiled what it said it would (its marker ``main-NAME``), or timeout:
+    then the child compiles it itself where it needs it (a second compile, not an error)."""
+    t0 = time.monotonic()
+    while not (folder / f"main-{name}").exists() and time.monotonic() < t0 + timeout:
+        time.sleep(0.01)
 
 
 def _exit_with(parent: int) -> None:
@@ -101,6 +117,10 @@ def main(folder: Path, parent: int | None = None) -> None:
     pos = np.array([0, 3, 6], dtype=np.int64)
     _shared_parts(problem, state, pos)
     done("parts")
+    if parent is None:
+        compile_tipping(problem, state, pos)  # on its own (the tests): no main process compiles it
+    else:
+        _wait_for_main(folder, "tipping")
     kernels.consider(problem, state, pos)
     done("judge")
     sel = [0, 3, 6]

@@ -189,4 +189,5 @@ def margin_of(c: NDArray[np.float64], xy: NDArray[np.float64], radius: float, ru
                     pts[k, 0] = xy[p, 0] + s * radius * nx
                     pts[k, 1] = xy[p, 1] + s * radius * ny
                     k += 1
-    return signed_distance(c, pts)
+    # pts[:, :2] has the type of the search's xy (a strided view): one compiled signed_distance serves both rules
+    return signed_distance(c, pts[:, :2])

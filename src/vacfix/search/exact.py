@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from vacfix import _warmup
+from vacfix import _warmup, _warmup_child
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
@@ -190,10 +190,12 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     wait for it.
 
     Called here from Python (on the root tuple), with the same types as from the search's kernels:
-    the parts of the group bound and the heap of its own, then the group bound once the parts it
+    the tipping check (which the child waits for), the parts of the group bound and the heap of its own, then the group bound once the parts it
     shares are cached, then the main loop (which needs neither compiled)."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
+        _warmup_child.compile_tipping(problem, kernels.make_state(state.out.shape[0], 4), np.arange(problem.n, dtype=np.int64))
+        _warmup.main_done("tipping")
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
         bounds.node_boxes(problem, state, root)
