@@ -18,7 +18,7 @@ from factories import CUP
 from vacfix.models.compliance import SCRATCH, judge_cases
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.loads import LoadCases
-from vacfix.search import exact, kernels
+from vacfix.search import exact, kernels, score
 from vacfix.search import reference as ref
 from vacfix.search.exact import Judge, SearchSpace
 
@@ -78,7 +78,7 @@ def test_a_group_bound_is_never_below_any_of_its_configurations(seed: int, sprea
         configs = _members(p, nodes)
         if not configs or len(configs) > 64:
             continue
-        best = max(kernels._judge_exact(p, state, pos, -math.inf) for pos in configs)
+        best = max(score._judge_exact(p, state, pos, -math.inf) for pos in configs)
         padded = np.zeros(4, dtype=np.int64)
         padded[:3] = nodes
         ub = kernels.bound(p, state, padded, -math.inf)
@@ -115,7 +115,7 @@ def test_group_bounds_over_small_offsets_are_close_to_the_best_member() -> None:
         state = kernels.make_state(judge.loads.n_cases, 64)
         leaves = [a for a in range(p.lo.shape[0]) if p.left[a] < 0 and p.hi[a] - p.lo[a] > 1]
         for nodes in itertools.combinations(leaves, 3):
-            best = max(kernels._judge_exact(p, state, pos, -math.inf) for pos in _members(p, nodes))
+            best = max(score._judge_exact(p, state, pos, -math.inf) for pos in _members(p, nodes))
             alone = _group_judge(p, nodes)
             assert alone >= best * (1 - 1e-9) - 1e-9
             if math.isfinite(best) and best > 1.0:
