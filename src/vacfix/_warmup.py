@@ -37,13 +37,16 @@ the cache already holds the last phase's kernels.
 from __future__ import annotations
 
 import atexit
+import math
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import suppress
 from pathlib import Path
+from typing import Any
 
 from vacfix._jit import waited_for_compile
 
@@ -93,6 +96,21 @@ def wait(phase: str, timeout: float = 120.0) -> None:
     while not marker.exists() and _child.poll() is None and time.monotonic() < t0 + timeout:
         time.sleep(0.01)
     waited_for_compile(time.monotonic() - t0)  # time limits measure the search's work, not this
+
+
+def compile_tipping(problem: Any, state: Any, pos: Any) -> None:
+    """The tipping check, called as kernels.consider and kernels.offer call it. The main process compiles
+    it (vacfix.search.exact) while the child compiles the judge's case loop, and says so (``main-tipping``)."""
+    import numpy as np
+
+    from vacfix.search.bounds import tipping
+
+    n = pos.size
+    boxes = state.xy[:n]
+    boxes[:, :3] = problem.pts[pos]
+    boxes[:, 3:6] = problem.pts[pos]
+    with np.errstate(all="ignore"), suppress(ArithmeticError):  # only the compiled types matter here
+        tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
 
 
 def main_done(name: str) -> None:

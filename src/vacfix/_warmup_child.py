@@ -12,11 +12,12 @@ import os
 import sys
 import threading
 import time
-from contextlib import suppress
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from vacfix._warmup import compile_tipping
 
 
 def cache_is_warm() -> bool:
@@ -69,19 +70,6 @@ def _shared_parts(problem: Any, state: Any, pos: Any) -> None:
     moment_caps(kinv, pos, problem.geo0, problem.w0, problem.prm, state.caps, state.vec)
     judge_cases(kinv, problem.wmap, pos, problem.geo0, problem.w0, problem.w1, state.order, problem.prm, bar=-math.inf,
                 out=state.out, record=False, u_out=problem.dummy3, w_out=problem.dummy4, scratch=state.vec)
-
-
-def compile_tipping(problem: Any, state: Any, pos: Any) -> None:
-    """The tipping check, called as kernels.consider and kernels.offer call it. The main process compiles
-    it (vacfix.search.exact) while this child compiles the judge's case loop, and says so (``main-tipping``)."""
-    from vacfix.search.bounds import tipping
-
-    n = pos.size
-    boxes = state.xy[:n]
-    boxes[:, :3] = problem.pts[pos]
-    boxes[:, 3:6] = problem.pts[pos]
-    with np.errstate(all="ignore"), suppress(ArithmeticError):  # only the compiled types matter here
-        tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
 
 
 def _wait_for_main(folder: Path, name: str, timeout: float = 30.0) -> None:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from vacfix import _warmup, _warmup_child
+from vacfix import _warmup
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
@@ -194,7 +194,7 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     shares are cached, then the main loop (which needs neither compiled)."""
     if _warmup.running():
         root = np.zeros(4, dtype=np.int64)
-        _warmup_child.compile_tipping(problem, kernels.make_state(state.out.shape[0], 4), np.arange(problem.n, dtype=np.int64))
+        _warmup.compile_tipping(problem, kernels.make_state(state.out.shape[0], 4), np.arange(problem.n, dtype=np.int64))
         _warmup.main_done("tipping")
         bounds.tuple_feasible(problem, root)
         bounds.margin_bound(problem, root)
