@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -35,6 +36,8 @@ _committed: list[Path] = []
 
 _delivered: list[bool] = []
 _generation = [0]
+_inject_lock = threading.Lock()
+"""Held while the watcher raises an interrupt in the main thread, and while a command's end stops it doing so."""
 _critical = [0]
 _UNSAFE: list[str] = []
 
@@ -113,11 +116,14 @@ def _inject(main: int) -> None:
     set_async.argtypes = [ctypes.c_ulong, ctypes.py_object]
     gen = _generation[0]
     while not _delivered and _generation[0] == gen:
-        frame = sys._current_frames().get(main)
-        if frame is not None and _safe(frame):
-            _delivered.append(True)
-            set_async(main, _kind())
-            return
+        with _inject_lock:  # never after the command's end (restore() takes the lock to end it)
+            if _generation[0] != gen:
+                return
+            frame = sys._current_frames().get(main)
+            if frame is not None and _safe(frame):
+                _delivered.append(True)
+                set_async(main, _kind())
+                return
         _time.sleep(0.02)
 
 
@@ -197,7 +203,8 @@ def install_signal_handlers(keep_blocked: bool = False) -> Callable[[], None]:
         threading.Thread(target=_watch, args=(_generation[0], set(old), main), name="vacfix-signals", daemon=True).start()
 
     def restore() -> None:
-        _generation[0] += 1
+        with _inject_lock:  # an interrupt the watcher is about to raise in the main thread is raised before this, or never
+            _generation[0] += 1
         _active[0] = False
         if mask is not None and not keep_blocked:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
