@@ -213,7 +213,7 @@ def jit_calling(func: Callable[..., Any], signature: Callable[..., Any]) -> Call
     numba links a called kernel's library into the caller and optimises the whole again, so a loop
     that calls the search's two largest kernels took 6-8 s to compile, and could start only once both
     were compiled (measured on the demo's first run). Calling through pointers, the loop compiles on
-    its own in about a second, at any time.
+    its own in about 3 s (measured on the demo's first run), at any time.
 
     ``signature(types, *data_types)`` gives the numba signature for the types of the data arguments
     (all but the kernels; ``types`` is ``numba.types``); the kernel is compiled (cached on disk) once

@@ -178,7 +178,7 @@ def expand(p: Problem, s: State, max_steps: int) -> int:
 
     The compiled loop calls :func:`offer` and :func:`consider` through function pointers
     (:func:`vacfix._jit.jit_calling`): it does not link and optimise their code again, so it compiles
-    in about a second, without waiting for them (see :mod:`vacfix._warmup`)."""
+    in about 3 s, without waiting for them (see :mod:`vacfix._warmup`)."""
     return int(_expand_loop(p, s, max_steps, OFFER[p.judge], CONSIDER[p.judge]))
 
 
