@@ -78,3 +78,30 @@ def test_prepare_compiles_the_loop_alone_and_a_call_loads_callees_by_argument_ty
     keys = list(_unused.stats.cache_hits) + list(_unused.stats.cache_misses)
     assert keys and all(isinstance(k, tuple) for k in keys), keys  # argument types only, no "-> float64"
     assert tuple(sig) == keys[0]
+
+
+@_jit.jit_internal
+def _inner_sum(d: Data, i: int) -> float:
+    return d.a[i] + 2.0 * d.b[i]
+
+
+@jit
+def _outer_sum(d: Data) -> float:
+    t = 0.0
+    for i in range(d.a.shape[0]):
+        t += _inner_sum(d, i)
+    return t
+
+
+def test_a_kernel_without_wrappers_is_called_from_kernels_and_compiled_from_python():
+    """jit_internal: other kernels call it as any kernel; Python compiles it (compile_for) but cannot call it
+    (no Python wrapper: a clear TypeError, not numba's crash); without numba it is the plain function."""
+    d = Data(np.arange(4.0), np.ones(4))
+    assert _outer_sum(d) == pytest.approx(6.0 + 8.0)
+    _jit.compile_for(_inner_sum, d, 1)
+    if _jit.AVAILABLE:
+        assert len(_inner_sum.signatures) == 1
+        with pytest.raises(TypeError, match="only other kernels call"):
+            _inner_sum(d, 1)
+    else:
+        assert _inner_sum(d, 1) == pytest.approx(3.0)

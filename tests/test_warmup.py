@@ -31,6 +31,7 @@ from vacfix.models.compliance_core import evaluate_configuration, judge_cases
 from vacfix.models.point_core import point_cases
 from vacfix.models.softening import moment_caps
 from vacfix.search import kernels
+from vacfix.search.bounds import tipping
 from vacfix.search.exact import Judge, SearchSpace, search
 
 case = random_scene(3, n_candidates=70)
@@ -43,7 +44,8 @@ assess(s.points[res.config], s.normals[res.config], s.com, screws, case.loads, S
 out = {}
 (expand_loop, _), = kernels._expand_loop._compiled.values()
 for name, d in [("consider", kernels.CONSIDER[0]), ("judge_cases", judge_cases), ("point_cases", point_cases),
-                ("moment_caps", moment_caps), ("evaluate_configuration", evaluate_configuration), ("offer", kernels.OFFER[0]),
+                ("moment_caps", moment_caps), ("tipping", tipping), ("evaluate_configuration", evaluate_configuration),
+                ("offer", kernels.OFFER[0]),
                 ("expand", expand_loop)]:
     st = d.stats
     out[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]
@@ -70,7 +72,7 @@ def test_the_child_compiles_what_a_search_then_loads(tmp_path):
     stats = json.loads(next(line for line in run.stdout.splitlines() if line.startswith("RESULT "))[7:])
     # Loaded (a hit) when called from Python or from a kernel compiled here; never compiled here (a miss).
     # (The exact judge, the group bound and the leaves' loop are inlined into consider, offer and expand.)
-    loaded = ["consider", "judge_cases", "point_cases", "moment_caps", "evaluate_configuration"]
+    loaded = ["consider", "judge_cases", "point_cases", "moment_caps", "tipping", "evaluate_configuration"]
     for name in loaded:
         hits, misses = stats[name]
         assert misses == 0 and hits >= 1, (name, hits, misses)
@@ -151,27 +153,3 @@ def test_a_first_run_says_it_is_compiling(monkeypatch, tmp_path, capsys, warm):
     err = capsys.readouterr().err
     assert ("compiling its kernels on both cores" in err) is (not warm)
     assert started == ([] if warm else [1])
-
-
-def test_the_child_waits_for_what_the_main_process_compiles(tmp_path, monkeypatch):
-    """The main process compiles the tipping check and says so; the child waits for that marker (and only so
-    long: without it, it compiles the check itself where the scoring needs it)."""
-    from vacfix import _warmup_child
-
-    monkeypatch.setattr(_warmup, "_child", None)
-    _warmup.main_done("tipping")  # no child: nothing to tell, nothing written
-    assert not any(tmp_path.iterdir())
-    t0 = time.monotonic()
-    _warmup_child._wait_for_main(tmp_path, "tipping", timeout=0.3)
-    assert 0.25 <= time.monotonic() - t0 < 5.0
-    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
-    try:
-        monkeypatch.setattr(_warmup, "_child", child)
-        monkeypatch.setattr(_warmup, "_folder", tmp_path)
-        _warmup.main_done("tipping")
-        t0 = time.monotonic()
-        _warmup_child._wait_for_main(tmp_path, "tipping", timeout=60.0)
-        assert time.monotonic() - t0 < 1.0
-    finally:
-        child.kill()
-        child.wait()

@@ -152,6 +152,44 @@ def jit_inline(func: F) -> F:
     return cast(F, _plain_calls(_njit(cache=True, nogil=True, inline="always")(func)))
 
 
+def jit_internal(func: F) -> F:
+    """As :func:`jit`, for a kernel that only other kernels call by name (never through a pointer): it is
+    built without numba's Python and C wrappers. The Python wrapper of a kernel that takes the search's
+    Problem (42 arrays) unboxes each of them: about 0.6 s of compiling for a trivial kernel, 0.09 s
+    without (measured). Python cannot call such a kernel (it raises TypeError; numba's own dispatcher
+    would crash the interpreter); :func:`compile_for` compiles it for the types of a call."""
+    if _njit is None:
+        return func
+    return cast(F, _plain_calls(_internal_dispatcher(func)))
+
+
+def _internal_dispatcher(func: Callable[..., Any]) -> Any:
+    try:
+        from numba.core.registry import CPUDispatcher
+    except ImportError:  # pragma: no cover - another numba: keep the wrappers
+        return _njit(cache=True, nogil=True)(func)
+
+    class InternalDispatcher(CPUDispatcher):  # type: ignore[misc, valid-type]
+        def __call__(self, *args: Any, **kwargs: Any) -> Any:
+            raise TypeError(f"{self.py_func.__qualname__} is a kernel that only other kernels call (vacfix._jit.jit_internal)")
+
+    disp = InternalDispatcher(py_func=func, locals={}, targetoptions={"nopython": True, "nogil": True, "no_cpython_wrapper": True,
+                                                                      "no_cfunc_wrapper": True})
+    disp.enable_caching()
+    return disp
+
+
+def compile_for(kernel: Callable[..., Any], *args: Any) -> None:
+    """Compile (or load from the cache) a kernel for these arguments' types, as a call would, without
+    calling it: the way to prepare a :func:`jit_internal` kernel, which Python cannot call. Without
+    numba, nothing."""
+    if _njit is None:
+        return
+    from numba import typeof
+
+    cast(Any, kernel).compile(tuple(typeof(a) for a in args))
+
+
 class CallingKernel:
     """A kernel made by :func:`jit_calling`: call it as the function; :meth:`prepare` compiles it only."""
 
@@ -189,7 +227,8 @@ class CallingKernel:
             with self._lock:  # the search's two threads make their first call at once
                 entry = self._compiled.get(key)
                 if entry is None:
-                    entry = self._compiled[key] = [_njit(self.signature(types, *key), cache=True, nogil=True)(self.func), set()]
+                    entry = self._compiled[key] = [_njit(self.signature(types, *key), cache=True, nogil=True, no_cfunc_wrapper=True)(self.func),
+                                                    set()]  # called from Python, never through a pointer: no C wrapper
         return entry
 
 
@@ -234,4 +273,3 @@ def _plain_calls(dispatcher: Any) -> Any:
 
     dispatcher.get_call_template = get_call_template
     return dispatcher
-

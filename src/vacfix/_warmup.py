@@ -8,19 +8,16 @@ the kernels the main process needs *later*, on a tiny problem built by the
 same code (so the compiled types are the same), and leaves a marker file in
 FOLDER after each phase:
 
-1. ``parts``: the moment caps and the compliance judge's case loop, which the
-   exact judge and the group bound share. The main process compiles the
-   tipping check meanwhile and says so (``main-tipping``, :func:`main_done`):
-   the child waits for it before it compiles the scoring, which calls it.
+1. ``parts``: the moment caps, the compliance judge's case loop and the
+   tipping check, which the exact judge and the group bound share. The main
+   process compiles the access checks, then the main loop
+   (``kernels.expand``, which calls the group bound and the scoring through
+   function pointers and so needs neither compiled:
+   :func:`vacfix._jit.jit_calling`) and the heaps' balancing meanwhile.
 2. ``judge``: scoring one configuration (``kernels.consider``: admissibility,
-   the COM margin, the exact judge with both judges' case loops, the moment
-   caps, the tipping check, the incumbent's key). The main process compiles
-   the access checks, the point judge (which the child reaches last), the
-   search's setup and the heap meanwhile; once ``parts`` is there, the group
-   bound (``kernels.offer``), then the main loop (``kernels.expand``), which
-   calls offer and consider through function pointers and so needs neither
-   compiled (:func:`vacfix._jit.jit_calling`). Its first call waits for
-   ``judge``.
+   the COM margin, the exact judge). Meanwhile the main process compiles the
+   group bound (``kernels.offer``), which it starts only once ``parts`` is
+   there; the search's first call waits for ``judge``.
 3. ``report``: the per-screw verdicts of the plan (judge, point model).
 
 Every numba dispatcher checks the disk cache before compiling a kernel, also
@@ -37,16 +34,13 @@ the cache already holds the last phase's kernels.
 from __future__ import annotations
 
 import atexit
-import math
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
-from contextlib import suppress
 from pathlib import Path
-from typing import Any
 
 from vacfix._jit import waited_for_compile
 
@@ -96,27 +90,6 @@ def wait(phase: str, timeout: float = 120.0) -> None:
     while not marker.exists() and _child.poll() is None and time.monotonic() < t0 + timeout:
         time.sleep(0.01)
     waited_for_compile(time.monotonic() - t0)  # time limits measure the search's work, not this
-
-
-def compile_tipping(problem: Any, state: Any, pos: Any) -> None:
-    """The tipping check, called as kernels.consider and kernels.offer call it. The main process compiles
-    it (vacfix.search.exact) while the child compiles the judge's case loop, and says so (``main-tipping``)."""
-    import numpy as np
-
-    from vacfix.search.bounds import tipping
-
-    n = pos.size
-    boxes = state.xy[:n]
-    boxes[:, :3] = problem.pts[pos]
-    boxes[:, 3:6] = problem.pts[pos]
-    with np.errstate(all="ignore"), suppress(ArithmeticError):  # only the compiled types matter here
-        tipping(problem, boxes, state.vec[32 : 32 + n], state.caps, True, -math.inf)
-
-
-def main_done(name: str) -> None:
-    """Tell the child that this process has compiled ``name`` (it waits for it instead of compiling it too)."""
-    if _child is not None and _folder is not None:
-        (_folder / f"main-{name}").touch()
 
 
 def stop() -> None:

@@ -17,8 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from vacfix._warmup import compile_tipping
-
 
 def cache_is_warm() -> bool:
     """Whether numba's disk cache already holds kernels of the last phase (fresh for these sources)."""
@@ -60,9 +58,11 @@ def _tiny_search() -> tuple[Any, Any, Any, Any]:
 
 def _shared_parts(problem: Any, state: Any, pos: Any) -> None:
     """The kernels the exact judge and the group bound share (the moment caps, the compliance judge's case
-    loop), called as kernels.consider and kernels.offer call them."""
+    loop, the tipping check), called as kernels.consider and kernels.offer call them."""
+    from vacfix._jit import compile_for
     from vacfix.models.compliance_core import judge_cases
     from vacfix.models.softening import moment_caps
+    from vacfix.search.bounds import tipping
 
     lower = problem.mat[pos].sum(axis=0)
     kinv = state.mats[0]
@@ -70,14 +70,8 @@ def _shared_parts(problem: Any, state: Any, pos: Any) -> None:
     moment_caps(kinv, pos, problem.geo0, problem.w0, problem.prm, state.caps, state.vec)
     judge_cases(kinv, problem.wmap, pos, problem.geo0, problem.w0, problem.w1, state.order, problem.prm, bar=-math.inf,
                 out=state.out, record=False, u_out=problem.dummy3, w_out=problem.dummy4, scratch=state.vec)
-
-
-def _wait_for_main(folder: Path, name: str, timeout: float = 30.0) -> None:
-    """Wait until the main process has compiled what it said it would (its marker ``main-NAME``), or timeout:
-    then the child compiles it itself where it needs it (a second compile, not an error)."""
-    t0 = time.monotonic()
-    while not (folder / f"main-{name}").exists() and time.monotonic() < t0 + timeout:
-        time.sleep(0.01)
+    n = pos.size  # the tipping check has no Python wrapper (vacfix._jit.jit_internal)
+    compile_for(tipping, problem, state.xy[:n], state.vec[32 : 32 + n], state.caps, True, -math.inf)
 
 
 def _exit_with(parent: int) -> None:
@@ -105,10 +99,6 @@ def main(folder: Path, parent: int | None = None) -> None:
     pos = np.array([0, 3, 6], dtype=np.int64)
     _shared_parts(problem, state, pos)
     done("parts")
-    if parent is None:
-        compile_tipping(problem, state, pos)  # on its own (the tests): no main process compiles it
-    else:
-        _wait_for_main(folder, "tipping")
     kernels.consider(problem, state, pos)
     done("judge")
     sel = [0, 3, 6]

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 from vacfix.models.limits import INF, cone_exit, linear_exit
 from vacfix.models.linalg import inverse_spd, norm
 from vacfix.models.offsets import first_order
@@ -208,7 +208,7 @@ def _group_exits(u1: NDArray[np.float64], cw: NDArray[np.float64], err: NDArray[
     return best, code, cup
 
 
-@jit
+@jit_inline
 def _case_exit(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.float64],
                w0: NDArray[np.float64], w1: NDArray[np.float64], prm: NDArray[np.float64], bnd: NDArray[np.float64],
                scratch: NDArray[np.float64], bar: float, worst: float) -> tuple[float, int, int]:
@@ -342,7 +342,7 @@ def judge_cases(kinv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[
     return worst
 
 
-@jit
+@jit_inline
 def _record(h: NDArray[np.float64], sel: NDArray[np.int64], scratch: NDArray[np.float64], u_out: NDArray[np.float64],
             w_out: NDArray[np.float64]) -> None:
     """Copy one case's twists (scratch[0:12]) and every cup's wrench into the report's arrays."""
@@ -354,7 +354,7 @@ def _record(h: NDArray[np.float64], sel: NDArray[np.int64], scratch: NDArray[np.
         _cup_wrench(h, sel[j], scratch[6:12], w_out[j, 1])
 
 
-@jit
+@jit_inline
 def assemble_inverse(
     k: NDArray[np.float64], sel: NDArray[np.int64], kinv: NDArray[np.float64], ksum: NDArray[np.float64], work: NDArray[np.float64]
 ) -> bool:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 
 INF = math.inf
 
@@ -72,7 +72,7 @@ def cone_exit(ax: float, ay: float, bx: float, by: float, c: float, d: float) ->
     return t
 
 
-@jit
+@jit_inline
 def _polish(ax: float, ay: float, bx: float, by: float, c: float, d: float, t: float, hi: float) -> float:
     """Newton steps on |A + f B| - (c + f d) itself: the squared form loses half the digits near a double root."""
     for _ in range(3):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 
 
 @jit
@@ -55,7 +55,7 @@ def inverse_spd(a: NDArray[np.float64], out: NDArray[np.float64], work: NDArray[
     return det
 
 
-@jit
+@jit_inline
 def frobenius(a: NDArray[np.float64]) -> float:
     """Frobenius norm of a 2-D array (an upper bound on its spectral norm)."""
     s = 0.0

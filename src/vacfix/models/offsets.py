@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 from vacfix.models.linalg import norm
 from vacfix.models.softening import soft_solve
 
@@ -59,7 +59,7 @@ def _turn(u: NDArray[np.float64], ell: float, c: int) -> tuple[float, float, flo
     return th1, -th0, 0.0
 
 
-@jit
+@jit_inline
 def sensitivity(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64], h: NDArray[np.float64], sel: NDArray[np.int64],
                 u: NDArray[np.float64], cw: NDArray[np.float64], at: int, prm: NDArray[np.float64], weight: float,
                 v: NDArray[np.float64], tmp: NDArray[np.float64]) -> None:
@@ -109,7 +109,7 @@ def sensitivity(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64]
             tmp[18 + 3 * k + c] = en
 
 
-@jit
+@jit_inline
 def _remainder(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.float64], cw: NDArray[np.float64], at: int,
                prm: NDArray[np.float64], bnd: NDArray[np.float64], vk: float) -> tuple[float, float]:
     """(rho, g): the bound on |r|_K (see the module), and g with sum_j |x|_j^2 <= g^2 |x|_K^2."""
@@ -134,7 +134,7 @@ def _remainder(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.f
     return (eta * vk + g * math.sqrt(sq) + lin) / (1.0 - eta), g
 
 
-@jit
+@jit_inline
 def _cup_gradients(h: NDArray[np.float64], sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.float64],
                    j: int, ell: float) -> tuple[float, float, float, float]:
     """The largest first-order change of cup j's (T, N, M, tau) over the offsets: sum_k dr_k |gradient_k|,

@@ -12,12 +12,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline
 from vacfix.models.limits import INF, linear_exit
 from vacfix.models.linalg import frobenius, inverse_spd, matvec, norm
 
 
-@jit
+@jit_inline
 def _pseudo_inverse(gram: NDArray[np.float64], cols: NDArray[np.float64], sel: NDArray[np.int64], out: NDArray[np.float64]) -> None:
     """out (n, 6) = the minimum-norm least-squares inverse of A = [cols[sel[j]]] for a rank-deficient A.
 
@@ -82,7 +82,7 @@ def _unbounded(order: NDArray[np.int64], out: NDArray[np.float64]) -> float:
     return INF
 
 
-@jit
+@jit_inline
 def _gram(cols: NDArray[np.float64], sel: NDArray[np.int64], gram: NDArray[np.float64]) -> float:
     """gram = A^T A for A = [cols[sel[j]]]; returns its trace."""
     n = sel.shape[0]
@@ -98,7 +98,7 @@ def _gram(cols: NDArray[np.float64], sel: NDArray[np.int64], gram: NDArray[np.fl
     return trace
 
 
-@jit
+@jit_inline
 def _group_errors(cols: NDArray[np.float64], sel: NDArray[np.int64], eta: NDArray[np.float64]) -> tuple[float, float]:
     """(eps_g, eta_y): Frobenius bounds on the members' change of A^T A and of A (column deviations eta)."""
     n = sel.shape[0]
@@ -131,7 +131,7 @@ def _solve_case(cols: NDArray[np.float64], sel: NDArray[np.int64], ginv: NDArray
         matvec(pinv, b, f)
 
 
-@jit
+@jit_inline
 def _first_overload(f0: NDArray[np.float64], f1: NDArray[np.float64], e0: float, e1: float, f_max: float) -> tuple[float, int]:
     """(press, contact) at which the first contact's force F0 + f F1, less its error bound, drops below -f_max."""
     best = INF

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit, jit_inline
+from vacfix._jit import jit, jit_inline, jit_internal
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
@@ -29,7 +29,7 @@ from vacfix.search.heap import DECISIVE, State
 from vacfix.search.problem import CELLS, COMPLIANCE, DISTANCE, Problem
 
 
-@jit
+@jit_inline
 def tuple_feasible(p: Problem, nodes: NDArray[np.int64]) -> bool:
     """False when no configuration in the tuple can be admissible (repeated nodes, spacing, bases, stroke)."""
     n = p.n
@@ -64,7 +64,7 @@ def tuple_feasible(p: Problem, nodes: NDArray[np.int64]) -> bool:
     return zmax_lo - zmin_hi <= p.stroke
 
 
-@jit
+@jit_inline
 def margin_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     """An upper bound on the margin of every configuration in the tuple (support functions)."""
     best = math.inf
@@ -81,7 +81,7 @@ def margin_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     return p.radius + best
 
 
-@jit
+@jit_inline
 def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     """Two modules: the press cannot exceed what keeps the tilt about their line within tolerance.
 
@@ -124,7 +124,7 @@ def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     return best
 
 
-@jit
+@jit_inline
 def node_boxes(p: Problem, s: State, nodes: NDArray[np.int64]) -> None:
     """The nodes' boxes into s.xy[:n] and their smallest normal z into s.vec[32:32 + n] (for tipping)."""
     for a in range(p.n):
@@ -197,7 +197,7 @@ def _extent(boxes: NDArray[np.float64], line: tuple[float, float, float, float],
     return lowest, highest
 
 
-@jit
+@jit_internal
 def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], caps: NDArray[np.float64], compliant: bool,
             bar: float) -> float:
     """The press at which the part must tip off an edge of the support, for any force distribution.
@@ -263,7 +263,7 @@ def tipping(p: Problem, boxes: NDArray[np.float64], nz: NDArray[np.float64], cap
     return best
 
 
-@jit
+@jit_inline
 def _decisive(s: State, worst: float) -> None:
     """Note in s.ist[DECISIVE] the load case whose bound was the judge's worst (its children try it first; the
     tuple's bound itself may have come from the tipping or energy bound)."""

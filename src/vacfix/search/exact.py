@@ -33,7 +33,7 @@ from vacfix import _warmup
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
-from vacfix.search import bounds, driver, kernels
+from vacfix.search import driver, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.driver import Deadline, Progress
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
@@ -189,28 +189,16 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     configuration (see :mod:`vacfix._warmup`; a kernel both compile at once is compiled twice), then
     wait for it.
 
-    Called here from Python (on the root tuple), with the same types as from the search's kernels:
-    the tipping check (which the child waits for), the parts of the group bound and the heap of its own, then the group bound once the parts it
-    shares are cached, then the main loop (which needs neither compiled)."""
+    Called here from Python (on the root tuple), with the same types as from the search's kernels: the
+    main loop (which calls the group bound and the scoring through pointers, so needs neither compiled)
+    and the heaps' balancing, then the group bound once the child has cached the parts it shares."""
     if _warmup.running():
-        root = np.zeros(4, dtype=np.int64)
-        _warmup.compile_tipping(problem, kernels.make_state(state.out.shape[0], 4), np.arange(problem.n, dtype=np.int64))
-        _warmup.main_done("tipping")
-        bounds.tuple_feasible(problem, root)
-        bounds.margin_bound(problem, root)
-        bounds.node_boxes(problem, state, root)
-        if problem.n == 2:
-            bounds.energy_bound(problem, root)
-        spare = kernels.make_state(state.out.shape[0], 4)  # the heap's kernels, on a heap of its own
-        kernels.push(spare, root, 0.0, 0.0, 0.0, -1)
-        kernels.pop(spare, root)
-        transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)  # the driver's balancing
-        kernels._keep(spare, 0.0, 0.0)
-        kernels._incumbent_bar(spare)
+        kernels.compile_expand(problem, state)
+        spare = kernels.make_state(state.out.shape[0], 4)  # the driver's balancing, on heaps of its own
+        transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)
         _warmup.wait("parts")
         with np.errstate(all="ignore"), suppress(ArithmeticError):
-            kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), root)
-        kernels.compile_expand(problem, state)
+            kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), np.zeros(4, dtype=np.int64))
     _warmup.wait("judge")
 
 

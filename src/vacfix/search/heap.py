@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit, jit_inline, jit_internal
 from vacfix.models.compliance import SCRATCH
 
 # ist fields
@@ -58,14 +58,14 @@ class State(NamedTuple):
 # --- the heap (max on (press, margin)) ---
 
 
-@jit
+@jit_inline
 def _above(k: NDArray[np.float64], a: int, b: int) -> bool:
     if k[a, 0] != k[b, 0]:
         return k[a, 0] > k[b, 0]
     return k[a, 2] > k[b, 2]
 
 
-@jit
+@jit_inline
 def _swap(s: State, a: int, b: int) -> None:
     for j in range(4):
         t = s.heap_nodes[a, j]
@@ -77,13 +77,13 @@ def _swap(s: State, a: int, b: int) -> None:
         s.heap_key[b, j] = x
 
 
-@jit
+@jit_inline
 def push(s: State, nodes: NDArray[np.int64], ub: float, ubm: float, size: float, case: int) -> None:
     """Add a tuple (the caller checked the capacity); case: the load case that set ub, or -1."""
     _place(s, nodes, ub, ubm, ubm if math.isfinite(ub) else -size, float(case))
 
 
-@jit
+@jit_internal
 def _place(s: State, nodes: NDArray[np.int64], k0: float, k1: float, k2: float, k3: float) -> None:
     i = s.ist[SIZE]
     s.ist[SIZE] = i + 1

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit, jit_calling, jit_inline
+from vacfix._jit import jit, jit_calling, jit_inline, jit_internal
 from vacfix.search.bounds import bound, bound_compliance, bound_point, margin_bound, tuple_feasible
 from vacfix.search.heap import (
     BOUNDED,
@@ -78,7 +78,7 @@ complete), its step budget used, or the heap full."""
 # --- leaves: every configuration of a tuple of leaf nodes ---
 
 
-@jit
+@jit_internal
 def _first(p: Problem, nodes: NDArray[np.int64], pos: NDArray[np.int64], start: int) -> bool:
     for q in range(start, p.n):
         lo = pos[q - 1] + 1 if q > 0 and nodes[q] == nodes[q - 1] else p.lo[nodes[q]]
@@ -88,7 +88,7 @@ def _first(p: Problem, nodes: NDArray[np.int64], pos: NDArray[np.int64], start: 
     return True
 
 
-@jit
+@jit_internal
 def _next(p: Problem, nodes: NDArray[np.int64], pos: NDArray[np.int64]) -> bool:
     q = p.n - 1
     while q >= 0:
@@ -117,12 +117,12 @@ def enumerate_leaves(p: Problem, s: State, nodes: NDArray[np.int64], score: Call
 # --- the main loop ---
 
 
-@jit
+@jit_inline
 def _incumbent_bar(s: State) -> float:
     return early_exit_bar(s.inc_key[0]) if s.ist[FOUND] > 0 else -math.inf
 
 
-@jit
+@jit_inline
 def _keep(s: State, ub: float, ubm: float) -> bool:
     if s.ist[FOUND] == 0:
         return True

@@ -20,13 +20,13 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit
+from vacfix._jit import jit_inline
 
 QUANTUM = 1e-6
 """Resolution of the key's comparisons (N for presses, mm for margins)."""
 
 
-@jit
+@jit_inline
 def quantize(x: float) -> float:
     """x rounded to QUANTUM (half up); infinities unchanged."""
     if not math.isfinite(x):
@@ -34,7 +34,7 @@ def quantize(x: float) -> float:
     return math.floor(x / 1e-6 + 0.5) * 1e-6
 
 
-@jit
+@jit_inline
 def early_exit_bar(best_threshold: float) -> float:
     """A press below which a threshold rounds below ``best_threshold`` (already quantized)."""
     if best_threshold == math.inf:
@@ -42,13 +42,13 @@ def early_exit_bar(best_threshold: float) -> float:
     return best_threshold - 0.5e-6
 
 
-@jit
+@jit_inline
 def holds(worst_threshold: float, press: float) -> bool:
     """Whether a worst first-limit press holds every screw at the required press."""
     return quantize(worst_threshold) >= quantize(press)
 
 
-@jit
+@jit_inline
 def better(thr_a: float, margin_a: float, ids_a: NDArray[np.int64], thr_b: float, margin_b: float, ids_b: NDArray[np.int64]) -> bool:
     """Whether configuration a ranks strictly above b (thresholds and margins already quantized;
     ids sorted ascending)."""
@@ -62,7 +62,7 @@ def better(thr_a: float, margin_a: float, ids_a: NDArray[np.int64], thr_b: float
     return False
 
 
-@jit
+@jit_inline
 def may_beat(ub_thr: float, ub_margin: float, thr_b: float, margin_b: float) -> bool:
     """Whether a group whose keys are bounded by (ub_thr, ub_margin) can hold a configuration
     ranking at or above b (thr_b, margin_b quantized)."""

@@ -69,7 +69,7 @@ def _judge_exact(p: Problem, s: State, pos: NDArray[np.int64], bar: float) -> fl
     return _judge_point(p, s, pos, bar)
 
 
-@jit
+@jit_inline
 def _admissible(p: Problem, pos: NDArray[np.int64]) -> bool:
     n = p.n
     zlo, zhi = math.inf, -math.inf
@@ -93,7 +93,7 @@ def _admissible(p: Problem, pos: NDArray[np.int64]) -> bool:
     return zhi - zlo <= p.stroke
 
 
-@jit
+@jit_inline
 def _move_to_front(order: NDArray[np.int64], case: int) -> None:
     k = 0
     while order[k] != case:
@@ -104,7 +104,7 @@ def _move_to_front(order: NDArray[np.int64], case: int) -> None:
     order[0] = case
 
 
-@jit
+@jit_inline
 def _sort_tuple(nodes: NDArray[np.int64], n: int) -> None:
     for i in range(1, n):
         j = i
