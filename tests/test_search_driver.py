@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 import pytest
@@ -227,3 +228,31 @@ def test_a_search_that_four_modules_will_not_follow_gets_their_time(monkeypatch:
             assert set(given) == {2, 3, 4}
             assert given[3].seconds == pytest.approx(2.5) and given[3].decided_below == 18.0
             assert given[4].seconds == pytest.approx(2.5) and given[4].decided_below is None
+
+
+@pytest.mark.parametrize("cores", [2, 1])
+def test_heaps_run_in_turn_for_the_warm_up_child_count_as_side_by_side(monkeypatch: pytest.MonkeyPatch, cores: int) -> None:
+    """While a first run's warm-up child holds the other core, the heaps run in turn on one thread; the time a
+    second thread would have saved counts as compiling (the time limit's clock stands still for it), so a
+    first run gets the rounds a later one gets. With one core (or VACFIX_WORKERS=1) nothing is credited."""
+    from vacfix import _jit, _warmup
+
+    states = driver.spawn(make_state(1, 16))
+    for s in states:
+        push(s, np.array([1, 0, 0, 0]), 1.0, 0.0, 1.0, -1)
+    naps = iter([0.05, 0.12])
+
+    def expand(problem: object, state: kernels.State, steps: int) -> int:
+        time.sleep(next(naps))
+        return kernels.STEPS
+
+    monkeypatch.setattr(kernels, "expand", expand)
+    monkeypatch.setattr(_warmup, "running", lambda: True)
+    monkeypatch.setattr(driver, "cores_to_use", lambda: cores)
+    before, t0 = _jit.compile_seconds(), time.perf_counter()
+    driver._round(None, states, 10)  # type: ignore[arg-type]
+    credited, took = _jit.compile_seconds() - before, time.perf_counter() - t0
+    if cores == 1:
+        assert credited == 0.0
+    else:
+        assert 0.05 <= credited <= took / 2  # the shorter state's time (a sleep is never shorter than asked)

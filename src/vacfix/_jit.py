@@ -115,7 +115,8 @@ if _njit is not None:  # pragma: no cover - depends on the environment
 
 
 def waited_for_compile(seconds: float) -> None:
-    """Count seconds spent waiting for another process to compile kernels (vacfix._warmup) as compiling."""
+    """Count seconds lost to another process compiling kernels (vacfix._warmup) as compiling: waiting for
+    it, or running the search's heaps in turn while it holds the other core."""
     _clock.total += seconds
 
 

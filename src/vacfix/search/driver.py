@@ -27,7 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from vacfix import _warmup
 from vacfix._cores import cores_to_use
-from vacfix._jit import work_clock
+from vacfix._jit import waited_for_compile, work_clock
 from vacfix.search import kernels
 from vacfix.search.heap import State, transfer
 from vacfix.search.key import better, holds
@@ -127,10 +127,22 @@ def _finished(states: list[State]) -> bool:
 
 
 def _round(problem: kernels.Problem, states: list[State], steps: int) -> list[State]:
-    """Every state with tuples left expands up to ``steps`` of them, the first in this thread, the others in the pool's."""
+    """Every state with tuples left expands up to ``steps`` of them, the first in this thread, the others in the pool's.
+
+    States run in turn on this thread while a first run's warm-up child holds the other core: the time a
+    second thread would have saved (all but the longest state's) then counts as compiling
+    (:func:`vacfix._jit.waited_for_compile`), so that the time limit buys a first run the rounds it buys
+    every later run, and the same plan."""
     busy = [k for k, s in enumerate(states) if s.ist[kernels.SIZE] > 0]
     if threads() < 2:
-        return _grown(states, {k: kernels.expand(problem, states[k], steps) for k in busy})
+        status, took = {}, []
+        for k in busy:
+            t0 = time.perf_counter()
+            status[k] = kernels.expand(problem, states[k], steps)
+            took.append(time.perf_counter() - t0)
+        if len(took) > 1 and _cores() >= 2:  # in turn only because the warm-up child compiles
+            waited_for_compile(sum(took) - max(took))
+        return _grown(states, status)
     pool = _thread_pool() if len(busy) > 1 else None
     futures = [(k, pool.submit(kernels.expand, problem, states[k], steps)) for k in busy[1:]] if pool is not None else []
     status = {busy[0]: kernels.expand(problem, states[busy[0]], steps)}
@@ -168,6 +180,10 @@ def threads() -> int:
     child still compiles the report's kernels on the other core (a second thread would only slow it)."""
     if _warmup.running():
         return 1
+    return _cores()
+
+
+def _cores() -> int:
     return min(WORKERS, cores_to_use())
 
 
