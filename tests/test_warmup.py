@@ -27,7 +27,7 @@ from vacfix.assess import assess
 from vacfix.config import Config
 from vacfix.inputs.cups import SGB10
 from vacfix.inputs.screws import Screw
-from vacfix.models.compliance_core import evaluate_configuration, judge_cases
+from vacfix.models.compliance_core import judge_cases
 from vacfix.models.point_core import point_cases
 from vacfix.models.softening import moment_caps
 from vacfix.search import kernels
@@ -44,8 +44,7 @@ assess(s.points[res.config], s.normals[res.config], s.com, screws, case.loads, S
 out = {}
 (expand_loop, _), = kernels._expand_loop._compiled.values()
 for name, d in [("consider", kernels.CONSIDER[0]), ("judge_cases", judge_cases), ("point_cases", point_cases),
-                ("moment_caps", moment_caps), ("tipping", tipping), ("evaluate_configuration", evaluate_configuration),
-                ("offer", kernels.OFFER[0]),
+                ("moment_caps", moment_caps), ("tipping", tipping), ("offer", kernels.OFFER[0]),
                 ("expand", expand_loop)]:
     st = d.stats
     out[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]
@@ -72,7 +71,7 @@ def test_the_child_compiles_what_a_search_then_loads(tmp_path):
     stats = json.loads(next(line for line in run.stdout.splitlines() if line.startswith("RESULT "))[7:])
     # Loaded (a hit) when called from Python or from a kernel compiled here; never compiled here (a miss).
     # (The exact judge, the group bound and the leaves' loop are inlined into consider, offer and expand.)
-    loaded = ["consider", "judge_cases", "point_cases", "moment_caps", "tipping", "evaluate_configuration"]
+    loaded = ["consider", "judge_cases", "point_cases", "moment_caps", "tipping"]
     for name in loaded:
         hits, misses = stats[name]
         assert misses == 0 and hits >= 1, (name, hits, misses)

@@ -18,7 +18,8 @@ FOLDER after each phase:
    the COM margin, the exact judge). Meanwhile the main process compiles the
    group bound (``kernels.offer``), which it starts only once ``parts`` is
    there; the search's first call waits for ``judge``.
-3. ``report``: the per-screw verdicts of the plan (judge, point model).
+3. ``report``: the per-screw verdicts of the plan (the point model; the
+   judge's verdicts run on the kernels of ``parts``).
 
 Every numba dispatcher checks the disk cache before compiling a kernel, also
 when it is called from another kernel, so the main process loads what the

@@ -21,11 +21,11 @@ import numpy as np
 def cache_is_warm() -> bool:
     """Whether numba's disk cache already holds kernels of the last phase (fresh for these sources)."""
     try:
-        from vacfix.models.compliance_core import evaluate_configuration
+        from vacfix.models.point_core import point_cases
         from vacfix.search.kernels import CONSIDER
         from vacfix.search.problem import COMPLIANCE
 
-        kernels: list[Any] = [CONSIDER[COMPLIANCE], evaluate_configuration]
+        kernels: list[Any] = [CONSIDER[COMPLIANCE], point_cases]
         return all(bool(d._cache._cache_file._load_index()) for d in kernels)
     except Exception:  # noqa: BLE001 - numba's cache internals moved: assume cold, a warm-up is harmless
         return False

@@ -72,17 +72,16 @@ from vacfix.models.compliance_core import (
     SLIDE,
     TILTS,
     TWIST,
-    assemble_inverse,
-    evaluate_configuration,
     judge_cases,
 )
 from vacfix.models.frames import cup_frames
 from vacfix.models.limits import INF
+from vacfix.models.linalg import inverse_spd
 from vacfix.models.softening import case_eta, cups_eta, lever_range, moment_caps, soft_inverse, soft_solve, softening
 
 __all__ = [
     "GEO", "LIMITS", "MOVES", "PEEL", "PULL", "SCRATCH", "SLIDE", "TILTS", "TWIST", "ComplianceParams", "ComplianceResult",
-    "assemble_inverse", "candidate_matrices", "case_eta", "cups_eta", "evaluate", "evaluate_configuration", "exact_geo",
+    "candidate_matrices", "case_eta", "cups_eta", "evaluate", "exact_geo",
     "judge_cases", "lever_range", "moment_caps", "scale_loads", "soft_inverse", "soft_solve", "softening",
 ]
 
@@ -234,8 +233,14 @@ def evaluate(
     out = np.zeros((cases, 3))
     u = np.zeros((cases, 2, 6))
     w = np.zeros((cases, n, 2, 6))
-    evaluate_configuration(k, h, exact_geo(points, com), sel, s0, s1, np.arange(cases, dtype=np.int64), p.vector(), bar=-INF, out=out,
-                           record=True, u_out=u, w_out=w)
+    ksum, kinv = np.zeros((6, 6)), np.empty((6, 6))
+    for j in range(n):  # summed in the order the search's kernels sum them
+        ksum += k[j]
+    if inverse_spd(ksum, kinv, np.zeros((6, 6))) > 0.0:
+        judge_cases(kinv, h, sel, exact_geo(points, com), s0, s1, np.arange(cases, dtype=np.int64), p.vector(), -INF, out, True, u, w,
+                    np.empty(SCRATCH))  # bar, out, record, u_out, w_out, scratch
+    else:  # not positive definite: it tips over under its own weight (press 0)
+        out[:, 2] = -1
     unscale = np.array([1, 1, 1, 1 / p.ell, 1 / p.ell, 1 / p.ell])  # twist: theta = u~ / ell
     moments = np.array([1, 1, 1, p.ell, p.ell, p.ell])  # wrench: M = ell M~
     return ComplianceResult(

@@ -1,7 +1,7 @@
 """The compiled core of the compliance judge: each load case's first-limit press.
 
-One implementation serves the exact judge (:func:`evaluate_configuration`,
-behind :func:`vacfix.models.compliance.evaluate`), the search's upper bound
+One implementation serves the exact judge (:func:`judge_cases` on one configuration,
+:func:`vacfix.models.compliance.evaluate`), the search's upper bound
 over a group of configurations and the robustness check; the model and its
 limits are described in :mod:`vacfix.models.compliance`.
 
@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 
 from vacfix._jit import jit, jit_inline
 from vacfix.models.limits import INF, cone_exit, linear_exit
-from vacfix.models.linalg import inverse_spd, norm
+from vacfix.models.linalg import norm
 from vacfix.models.offsets import first_order
 from vacfix.models.softening import case_eta, cups_eta, lever_range, soft_solve, softening
 
@@ -352,47 +352,3 @@ def _record(h: NDArray[np.float64], sel: NDArray[np.int64], scratch: NDArray[np.
     for j in range(sel.shape[0]):
         _cup_wrench(h, sel[j], scratch[0:6], w_out[j, 0])
         _cup_wrench(h, sel[j], scratch[6:12], w_out[j, 1])
-
-
-@jit_inline
-def assemble_inverse(
-    k: NDArray[np.float64], sel: NDArray[np.int64], kinv: NDArray[np.float64], ksum: NDArray[np.float64], work: NDArray[np.float64]
-) -> bool:
-    """kinv = (sum_j k[sel[j]])^-1; False if the sum is not positive definite."""
-    for i in range(6):
-        for j in range(6):
-            s = 0.0
-            for c in range(sel.shape[0]):
-                s += k[sel[c], i, j]
-            ksum[i, j] = s
-    return inverse_spd(ksum, kinv, work) > 0.0
-
-
-@jit
-def evaluate_configuration(
-    k: NDArray[np.float64],
-    h: NDArray[np.float64],
-    geo: NDArray[np.float64],
-    sel: NDArray[np.int64],
-    w0: NDArray[np.float64],
-    w1: NDArray[np.float64],
-    order: NDArray[np.int64],
-    prm: NDArray[np.float64],
-    bar: float,
-    out: NDArray[np.float64],
-    record: bool,
-    u_out: NDArray[np.float64],
-    w_out: NDArray[np.float64],
-) -> float:
-    """The exact judge of one configuration (candidate rows ``sel``; ``geo`` from exact_geo): worst exit press."""
-    kinv = np.empty((6, 6))
-    ksum = np.empty((6, 6))
-    work = np.zeros((6, 6))
-    if not assemble_inverse(k, sel, kinv, ksum, work):
-        for i in range(out.shape[0]):
-            out[i, 0] = 0.0
-            out[i, 1] = 0
-            out[i, 2] = -1
-        return 0.0
-    return judge_cases(kinv, h, sel, geo, w0, w1, order, prm, bar=bar, out=out, record=record, u_out=u_out, w_out=w_out,
-                       scratch=np.empty(SCRATCH))
