@@ -237,8 +237,8 @@ def evaluate(
     for j in range(n):  # summed in the order the search's kernels sum them
         ksum += k[j]
     if inverse_spd(ksum, kinv, np.zeros((6, 6))) > 0.0:
-        judge_cases(kinv, h, sel, exact_geo(points, com), s0, s1, np.arange(cases, dtype=np.int64), p.vector(), -INF, out, True, u, w,
-                    np.empty(SCRATCH))  # bar, out, record, u_out, w_out, scratch
+        judge_cases(kinv, h, sel, exact_geo(points, com), s0, s1, np.arange(cases, dtype=np.int64), p.vector(), bar=-INF, out=out,
+                    record=True, u_out=u, w_out=w, scratch=np.empty(SCRATCH))
     else:  # not positive definite: it tips over under its own weight (press 0)
         out[:, 2] = -1
     unscale = np.array([1, 1, 1, 1 / p.ell, 1 / p.ell, 1 / p.ell])  # twist: theta = u~ / ell
