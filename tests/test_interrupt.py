@@ -181,3 +181,19 @@ def test_ctrl_c_while_bad_input_is_reported_is_still_130(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode in (2, 130), err
     one_line(err)
+
+
+def test_ctrl_c_before_the_handlers_are_in_place_is_one_line_and_130(monkeypatch, capsys):
+    """A Ctrl-C in the first moments of start-up, before vacfix's handlers are installed, is Python's
+    KeyboardInterrupt: main still answers with the one line and 130 (seen in CI on a slow machine: a
+    traceback and death by SIGINT, at 0.15 s into a bad-input run)."""
+    import importlib
+
+    cli_main = importlib.import_module("vacfix.cli.main")  # the module (vacfix.cli.main is also the name of its function)
+
+    def interrupted_install(keep_blocked: bool = False):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_main, "install_signal_handlers", interrupted_install)
+    assert cli_main.main(["plan", "none.stl", "--screws", "x.yaml"]) == 130
+    assert capsys.readouterr().err.strip() == "vacfix: interrupted; nothing was written"

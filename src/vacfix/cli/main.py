@@ -83,7 +83,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     measured: 9 to 15 of 20 signals during the normals stage), and there is
     nothing left to finalise.
     """
-    code = _main(argv)
+    try:
+        code = _main(argv)
+    except KeyboardInterrupt:  # a Ctrl-C before the handlers were in place (the first moments of start-up)
+        code = _stopped(130)
     if argv is None and code in (130, 143):
         from vacfix import _warmup
 
