@@ -179,6 +179,12 @@ def test_ctrl_c_while_bad_input_is_reported_is_still_130(tmp_path):
     time.sleep(0.15)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
+    if proc.returncode == -signal.SIGINT:
+        # As in the test above: a Ctrl-C while the command line itself loads (vacfix.cli's import guard printed
+        # its one line) has been seen to end the process by SIGINT all the same (the shell's 130), on a loaded
+        # CI machine; the user sees that one line and nothing on disk.
+        assert err == "" or one_line(err) == "vacfix: interrupted; nothing was written", err
+        return
     assert proc.returncode in (2, 130), err
     one_line(err)
 
@@ -194,6 +200,9 @@ def test_ctrl_c_before_the_handlers_are_in_place_is_one_line_and_130(monkeypatch
     def interrupted_install(keep_blocked: bool = False):
         raise KeyboardInterrupt
 
+    from vacfix.io import signals
+
+    monkeypatch.setattr(signals, "_committed", [])  # what the (skipped) installation clears: nothing of this run is written
     monkeypatch.setattr(cli_main, "install_signal_handlers", interrupted_install)
     assert cli_main.main(["plan", "none.stl", "--screws", "x.yaml"]) == 130
     assert capsys.readouterr().err.strip() == "vacfix: interrupted; nothing was written"
