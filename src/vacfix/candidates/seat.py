@@ -58,19 +58,26 @@ def fit_seats(
         return Seats(normals, flat, count, _tilt(normals))
     tree = cKDTree(visible[:, :2])
     lists = tree.query_ball_point(contacts[:, :2], r=radius + 1e-9)
-    for i, members in enumerate(lists):
-        pts = visible[np.asarray(members, dtype=np.int64)]
-        pts = pts[np.abs(pts[:, 2] - contacts[i, 2]) <= same_surface_mm]
-        count[i] = pts.shape[0]
-        if pts.shape[0] < 3:
-            continue
-        centred = pts - pts.mean(axis=0)
-        _, vecs = np.linalg.eigh(centred.T @ centred)
-        nrm = vecs[:, 0]
-        if nrm[2] < 0:
-            nrm = -nrm
-        normals[i] = nrm / np.linalg.norm(nrm)
-        flat[i] = float(np.abs(centred @ normals[i]).max())
+    # Every contact's seat points at once: one flat list, owner[j] the contact of point j (in contact order).
+    sizes = np.fromiter((len(m) for m in lists), dtype=np.int64, count=c)
+    members = np.fromiter((j for m in lists for j in m), dtype=np.int64, count=int(sizes.sum()))
+    owner = np.repeat(np.arange(c), sizes)
+    pts = visible[members]
+    keep = np.abs(pts[:, 2] - contacts[owner, 2]) <= same_surface_mm
+    pts, owner = pts[keep], owner[keep]
+    count[:] = np.bincount(owner, minlength=c)
+    mean = np.stack([np.bincount(owner, pts[:, a], minlength=c) for a in range(3)], axis=1) / np.maximum(count, 1)[:, None]
+    centred = pts - mean[owner]
+    cov = np.zeros((c, 3, 3))
+    np.add.at(cov, owner, centred[:, :, None] * centred[:, None, :])
+    fit = count >= 3
+    _, vecs = np.linalg.eigh(cov[fit])
+    nrm = vecs[:, :, 0]
+    nrm = np.where(nrm[:, 2:3] < 0, -nrm, nrm)
+    normals[fit] = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    dist = np.abs(np.einsum("ij,ij->i", centred, normals[owner]))
+    np.maximum.at(flat, owner, dist)
+    flat[~fit] = 0.0
     return Seats(normals, flat, count, _tilt(normals))
 
 
