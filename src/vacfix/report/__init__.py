@@ -55,9 +55,11 @@ def part_footprint(view: PlanView, vertices: NDArray[np.float64] | None, faces: 
     return footprint_from_record(view.record)
 
 
-SECOND_CORE = ("ft", "table1")
-"""The figures drawn on a forked child when a second core is free (about half the drawing time on the
-example: the force evolution, a panel per screw, and Table I)."""
+SECOND_CORE = ("ft", "table1", "robust")
+"""The figures drawn on a forked child when a second core is free: the force evolution (a panel per screw),
+Table I and the robustness figure, about half the drawing time on the example (the rest, with the cell
+sheet, here). Measured on the example's demo plan, six runs each, interleaved: the report in 2.17 s median
+against 2.52 s with the robustness figure drawn here."""
 
 
 def write_report_files(pf: PlanFile, folder: Path, vertices: NDArray[np.float64] | None, faces: NDArray[np.int64] | None,
