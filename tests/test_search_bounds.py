@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from factories import CUP
-from vacfix.models.compliance import SCRATCH, judge_cases
+from vacfix.models.compliance import SCRATCH, ComplianceParams, judge_cases
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.loads import LoadCases
 from vacfix.search import exact, kernels, score
@@ -136,3 +136,92 @@ def test_node_representatives_are_box_centres_with_a_unit_normal_even_where_norm
     for node in range(tree.n_nodes):
         members = pts[tree.order[tree.lo[node] : tree.hi[node]]]
         assert np.linalg.norm(members - centre[node], axis=1).max() <= 0.5 * tree.diam[node] + 1e-12
+
+
+def _two_clusters(seed: int, spread: float, tilt: float, lift: float, cup: ComplianceParams = CUP) -> tuple[SearchSpace, Judge]:
+    """Two clusters of five candidates a few centimetres either side of the COM, tilted normals, screws
+    off the clusters' line (the tilt about it is what two modules cannot hold); lift raises the COM."""
+    rng = np.random.default_rng(seed)
+    angle = rng.uniform(0, np.pi)
+    centres = np.array([[np.cos(angle), np.sin(angle)], [-np.cos(angle), -np.sin(angle)]]) * rng.uniform(30, 70, (2, 1))
+    pts, nrm = [], []
+    for c in centres:
+        base = rng.normal(size=3) * tilt + [0, 0, 1]
+        for _ in range(5):
+            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, 3.0)])
+            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
+    pts_a = np.array(pts)
+    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    com = np.array([*rng.uniform(-3, 3, 2), lift])
+    scr = np.column_stack([rng.uniform(-60, 60, (4, 2)), np.full(4, lift + 20.0)])
+    ax = rng.normal(size=(4, 3)) * 0.3 + [0, 0, -1]
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    scene = ref.Scene(pts_a, nrm_a, com, rng.uniform(0.3, 2.0), scr, ax, rng.uniform(-150, 150, 4))
+    lc = ref.loads(scene)
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(4), 4, np.linalg.norm(scr - com, axis=1))
+    space = SearchSpace(pts_a, nrm_a, np.zeros(pts_a.shape[0], dtype=np.int64), com, cup.radius, "disks", "none", 60.0, math.inf)
+    return space, Judge("compliance", loads, cup, cup.f_max)
+
+
+@pytest.mark.parametrize(("seed", "spread", "tilt", "lift", "k_t"),
+                         [(s, sp, t, h, k) for s in range(3) for sp, t, h in ((0.5, 0.0, 20.0), (3.0, 0.08, 40.0), (8.0, 0.2, 120.0))
+                          for k in (15.0, 4.0, 45.0)])
+def test_the_two_module_tilt_bound_is_never_below_any_of_its_configurations(seed: int, spread: float, tilt: float,
+                                                                           lift: float, k_t: float) -> None:
+    """Each member's tilt per newton is at least its press's moment about its own cups' line over the cups'
+    bending and torsion (and gravity's softening): checked against the exact judge of every member, with
+    cups whose torsion is as stiff as their bending (k_t = k_n / 2), softer and stiffer."""
+    from vacfix.search.bounds import energy_bound, tilt_bound
+
+    cup = ComplianceParams(radius=8.7, f_max=5.7, mu=0.5, k_normal=30.0, k_tangential=k_t)
+    space, judge = _two_clusters(seed, spread, tilt, lift, cup)
+    p, _ = exact._problem(space, judge, 2, np.arange(space.points.shape[0]))
+    state = kernels.make_state(judge.loads.n_cases, 64)
+    padded = np.zeros(4, dtype=np.int64)
+    checked = tighter = 0
+    for nodes in itertools.combinations_with_replacement(range(p.lo.shape[0]), 2):
+        configs = _members(p, nodes)
+        if not configs:
+            continue
+        best = max(score._judge_exact(p, state, pos, -math.inf) for pos in configs)
+        padded[:2] = nodes
+        ub = tilt_bound(p, padded)
+        assert ub >= best * (1 - 1e-9) - 1e-9, (nodes, ub, best)
+        checked += 1
+        tighter += bool(math.isfinite(ub) and ub < energy_bound(p, padded))
+    assert checked >= 20
+    assert tighter >= 1
+
+
+def test_the_tilt_bound_over_a_flat_plate_is_close_to_the_best_pair() -> None:
+    """Two modules on a flat plate fail by tilting about their line: over pairs of leaves (cups 3 mm apart)
+    the bound is a median third above the best pair's press; the energy bound alone is about three times it."""
+    from vacfix.search.bounds import energy_bound, tilt_bound
+
+    xs, ys = np.meshgrid(np.arange(-60.0, 61.0, 3.0), np.arange(-30.0, 31.0, 3.0))
+    pts = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)])
+    nrm = np.tile([0.0, 0.0, 1.0], (pts.shape[0], 1))
+    com = np.array([0.0, 0.0, 25.0])
+    scr = np.array([[-40.0, -20.0, 50.0], [30.0, 25.0, 50.0]])
+    ax = np.tile([0.0, 0.0, -1.0], (2, 1))
+    scene = ref.Scene(pts, nrm, com, 0.8, scr, ax, np.zeros(2))
+    lc = ref.loads(scene)
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(2), 2, np.linalg.norm(scr - com, axis=1))
+    space = SearchSpace(pts, nrm, np.zeros(pts.shape[0], dtype=np.int64), com, CUP.radius, "disks", "none", 60.0, math.inf)
+    p, _ = exact._problem(space, Judge("compliance", loads, CUP, CUP.f_max), 2, np.arange(pts.shape[0]))
+    state = kernels.make_state(loads.n_cases, 64)
+    leaves = [a for a in range(p.lo.shape[0]) if p.left[a] < 0 and p.hi[a] - p.lo[a] > 1]
+    rng = np.random.default_rng(3)
+    padded = np.zeros(4, dtype=np.int64)
+    tilt, energy = [], []
+    for _ in range(400):
+        a, b = sorted(rng.choice(leaves, 2, replace=False))
+        best = max(score._judge_exact(p, state, pos, -math.inf) for pos in _members(p, (a, b)))
+        padded[:2] = (a, b)
+        if math.isfinite(best) and best > 0.05:
+            tilt.append(tilt_bound(p, padded) / best)
+            energy.append(energy_bound(p, padded) / best)
+    assert len(tilt) >= 100
+    assert min(tilt) >= 1 - 1e-9
+    assert float(np.median(tilt)) < 1.5, np.quantile(tilt, [0.1, 0.5, 0.9])
+    assert float(np.median(energy)) > 2 * float(np.median(tilt)), (np.median(energy), np.median(tilt))

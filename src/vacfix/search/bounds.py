@@ -11,7 +11,7 @@ For a tuple of tree nodes (see :mod:`vacfix.search.kernels`),
   :func:`vacfix.models.compliance.moment_caps` where it can), the judge run
   on the nodes' representative matrices with every coefficient widened by
   the nodes' deviation bounds (the judge's own code), and for two-module
-  fixtures :func:`energy_bound`.
+  fixtures :func:`tilt_bound` and :func:`energy_bound`.
 """
 
 from __future__ import annotations
@@ -121,6 +121,61 @@ def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
         if m * m > 0.0:
             t = (tol_mm + p.arm[case] * tol_rad) * vkv / (m * m)
             best = min(best, t)
+    return best
+
+
+@jit_inline
+def tilt_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
+    """Two modules: the press cannot exceed what keeps the part's tilt per newton within the judge's tilt limit.
+
+    Take the test twist v = a unit rotation about the line through the two cups' contact points (each
+    member's own line, direction e). It moves neither contact point, so each cup resists it only by its
+    own bending and torsion (the cup's stiffness is diagonal at its contact point), and gravity's
+    softening W h E adds its own: v^T K_s u1 = e^T (R_a + R_b - W h E) omega1, where omega1 is the part's
+    rotation per newton. Equilibrium makes v^T K_s u1 = m, the press's moment about the line. So
+    |omega1| >= |m| / ||R_a + R_b - W h E|| and the judge's tilt limit tol_rad / |omega1| is at most
+    tol_rad ||...|| / |m|. Over the tuple, |m| is bounded below by the moment about the line through the
+    boxes' centres less its change (linear in each contact's offset, plus one bilinear term), divided by
+    the longest line; the norm by the cups' extreme bending and torsion stiffness and the levers' range.
+    The energy bound (:func:`energy_bound`) bounds the same tilt through the press's displacement; this one
+    is its rotation alone, and the only group bound near the best of two modules on a flat underside.
+    """
+    a, b = nodes[0], nodes[1]
+    ba, bb = p.box[a], p.box[b]
+    a0x, a0y, a0z = 0.5 * (ba[0] + ba[3]), 0.5 * (ba[1] + ba[4]), 0.5 * (ba[2] + ba[5])
+    b0x, b0y, b0z = 0.5 * (bb[0] + bb[3]), 0.5 * (bb[1] + bb[4]), 0.5 * (bb[2] + bb[5])
+    hax, hay, haz = 0.5 * (ba[3] - ba[0]), 0.5 * (ba[4] - ba[1]), 0.5 * (ba[5] - ba[2])
+    hbx, hby, hbz = 0.5 * (bb[3] - bb[0]), 0.5 * (bb[4] - bb[1]), 0.5 * (bb[5] - bb[2])
+    rho_ab = math.sqrt(hax * hax + hay * hay + haz * haz) * math.sqrt(hbx * hbx + hby * hby + hbz * hbz)
+    lx = max(abs(bb[3] - ba[0]), abs(ba[3] - bb[0]))
+    ly = max(abs(bb[4] - ba[1]), abs(ba[4] - bb[1]))
+    lz = max(abs(bb[5] - ba[2]), abs(ba[5] - bb[2]))
+    longest = math.sqrt(lx * lx + ly * ly + lz * lz)
+    dx, dy, dz = b0x - a0x, b0y - a0y, b0z - a0z
+    c = p.com
+    k_lo, k_hi = min(p.prm[9], p.prm[10]), max(p.prm[9], p.prm[10])
+    tol_rad = p.prm[6]
+    lever_lo = c[2] - 0.5 * (ba[5] + bb[5])
+    lever_hi = c[2] - 0.5 * (ba[2] + bb[2])
+    best = math.inf
+    for case in range(p.w1_raw.shape[0]):
+        f = p.w1_raw[case]
+        fx, fy, fz, mx, my, mz = f[0], f[1], f[2], f[3], f[4], f[5]
+        # moment about the centres' line times its length: d . M + F . (d x (c - a0))
+        wx, wy, wz = c[0] - a0x, c[1] - a0y, c[2] - a0z
+        moment = dx * mx + dy * my + dz * mz + fx * (dy * wz - dz * wy) + fy * (dz * wx - dx * wz) + fz * (dx * wy - dy * wx)
+        # its gradients in a's and b's contact point: -M - (c - b0) x F and M + (c - a0) x F
+        vx, vy, vz = c[0] - b0x, c[1] - b0y, c[2] - b0z
+        ga = (abs(-mx - (vy * fz - vz * fy)) * hax + abs(-my - (vz * fx - vx * fz)) * hay
+              + abs(-mz - (vx * fy - vy * fx)) * haz)
+        gb = abs(mx + wy * fz - wz * fy) * hbx + abs(my + wz * fx - wx * fz) * hby + abs(mz + wx * fy - wy * fx) * hbz
+        least = abs(moment) - ga - gb - math.sqrt(fx * fx + fy * fy + fz * fz) * rho_ab
+        if least <= 0.0 or longest <= 0.0:
+            continue
+        weight = -p.w0_raw[case, 2]
+        s_lo, s_hi = min(weight * lever_lo, weight * lever_hi), max(weight * lever_lo, weight * lever_hi)
+        stiff = max(2.0 * k_hi + max(-s_lo, 0.0), s_hi - 2.0 * k_lo)
+        best = min(best, tol_rad * stiff * longest / least)
     return best
 
 
@@ -282,6 +337,8 @@ def bound_compliance(p: Problem, s: State, nodes: NDArray[np.int64], bar: float)
     s.ist[DECISIVE] = -1
     node_boxes(p, s, nodes)
     ub = tipping(p, s.xy[:n], s.vec[32 : 32 + n], s.caps, False, bar)
+    if n == 2:
+        ub = min(ub, tilt_bound(p, nodes))
     if ub < bar:
         return ub
     kinv, ksum, work = s.mats[0], s.mats[1], s.mats[2]
