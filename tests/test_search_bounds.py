@@ -23,28 +23,40 @@ from vacfix.search import reference as ref
 from vacfix.search.exact import Judge, SearchSpace
 
 
+def _cluster_points(rng: np.random.Generator, centres: np.ndarray, per: int, spread: float, tilt: float,
+                    height: float) -> tuple[np.ndarray, np.ndarray]:
+    """per candidates around each XY centre within spread (mm), z in [0, height], normals tilted about a cluster's own."""
+    pts, nrm = [], []
+    for c in centres:
+        base = rng.normal(size=3) * tilt + [0, 0, 1]
+        for _ in range(per):
+            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, height)])
+            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
+    nrm_a = np.array(nrm)
+    return np.array(pts), nrm_a / np.linalg.norm(nrm_a, axis=1, keepdims=True)
+
+
+def _scene(pts: np.ndarray, nrm: np.ndarray, com: np.ndarray, mass: float, scr: np.ndarray, ax: np.ndarray, torques: np.ndarray,
+           cup: ComplianceParams = CUP) -> tuple[SearchSpace, Judge]:
+    """The search space and compliance judge of candidates and screws (one load case per screw)."""
+    lc = ref.loads(ref.Scene(pts, nrm, com, mass, scr, ax, torques))
+    s = scr.shape[0]
+    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(s), s, np.linalg.norm(scr - com, axis=1))
+    space = SearchSpace(pts, nrm, np.zeros(pts.shape[0], dtype=np.int64), com, cup.radius, "disks", "none", 60.0, math.inf)
+    return space, Judge("compliance", loads, cup, cup.f_max)
+
+
 def _clustered(seed: int, spread: float, tilt: float) -> tuple[SearchSpace, Judge]:
     """Three clusters of four candidates around a COM, screws above; spread (mm) and tilt (rad) per cluster."""
     rng = np.random.default_rng(seed)
     angles = rng.uniform(0, 2 * np.pi) + np.array([0.0, 2.1, 4.2]) + rng.uniform(-0.3, 0.3, 3)
     centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(25, 60, (3, 1))
-    pts, nrm = [], []
-    for c in centres:
-        base = rng.normal(size=3) * tilt + [0, 0, 1]
-        for _ in range(4):
-            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, 2.0)])
-            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
-    pts_a = np.array(pts)
-    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    pts, nrm = _cluster_points(rng, centres, 4, spread, tilt, 2.0)
     com = np.array([*rng.uniform(-5, 5, 2), rng.uniform(15, 60)])
     scr = np.column_stack([rng.uniform(-50, 50, (3, 2)), np.full(3, 70.0)])
     ax = rng.normal(size=(3, 3)) * 0.2 + [0, 0, -1]
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)
-    scene = ref.Scene(pts_a, nrm_a, com, rng.uniform(0.3, 1.5), scr, ax, rng.uniform(-80, 80, 3))
-    lc = ref.loads(scene)
-    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(3), 3, np.linalg.norm(scr - com, axis=1))
-    space = SearchSpace(pts_a, nrm_a, np.zeros(pts_a.shape[0], dtype=np.int64), com, CUP.radius, "disks", "none", 60.0, math.inf)
-    return space, Judge("compliance", loads, CUP, CUP.f_max)
+    return _scene(pts, nrm, com, rng.uniform(0.3, 1.5), scr, ax, rng.uniform(-80, 80, 3))
 
 
 def _members(p: kernels.Problem, nodes: tuple[int, ...]) -> list[np.ndarray]:
@@ -144,23 +156,12 @@ def _two_clusters(seed: int, spread: float, tilt: float, lift: float, cup: Compl
     rng = np.random.default_rng(seed)
     angle = rng.uniform(0, np.pi)
     centres = np.array([[np.cos(angle), np.sin(angle)], [-np.cos(angle), -np.sin(angle)]]) * rng.uniform(30, 70, (2, 1))
-    pts, nrm = [], []
-    for c in centres:
-        base = rng.normal(size=3) * tilt + [0, 0, 1]
-        for _ in range(5):
-            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, 3.0)])
-            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
-    pts_a = np.array(pts)
-    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    pts, nrm = _cluster_points(rng, centres, 5, spread, tilt, 3.0)
     com = np.array([*rng.uniform(-3, 3, 2), lift])
     scr = np.column_stack([rng.uniform(-60, 60, (4, 2)), np.full(4, lift + 20.0)])
     ax = rng.normal(size=(4, 3)) * 0.3 + [0, 0, -1]
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)
-    scene = ref.Scene(pts_a, nrm_a, com, rng.uniform(0.3, 2.0), scr, ax, rng.uniform(-150, 150, 4))
-    lc = ref.loads(scene)
-    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(4), 4, np.linalg.norm(scr - com, axis=1))
-    space = SearchSpace(pts_a, nrm_a, np.zeros(pts_a.shape[0], dtype=np.int64), com, cup.radius, "disks", "none", 60.0, math.inf)
-    return space, Judge("compliance", loads, cup, cup.f_max)
+    return _scene(pts, nrm, com, rng.uniform(0.3, 2.0), scr, ax, rng.uniform(-150, 150, 4), cup)
 
 
 @pytest.mark.parametrize(("seed", "spread", "tilt", "lift", "k_t"),
@@ -204,12 +205,9 @@ def test_the_tilt_bound_over_a_flat_plate_is_close_to_the_best_pair() -> None:
     com = np.array([0.0, 0.0, 25.0])
     scr = np.array([[-40.0, -20.0, 50.0], [30.0, 25.0, 50.0]])
     ax = np.tile([0.0, 0.0, -1.0], (2, 1))
-    scene = ref.Scene(pts, nrm, com, 0.8, scr, ax, np.zeros(2))
-    lc = ref.loads(scene)
-    loads = LoadCases(np.array([x[0] for x in lc]), np.array([x[1] for x in lc]), np.arange(2), 2, np.linalg.norm(scr - com, axis=1))
-    space = SearchSpace(pts, nrm, np.zeros(pts.shape[0], dtype=np.int64), com, CUP.radius, "disks", "none", 60.0, math.inf)
-    p, _ = exact._problem(space, Judge("compliance", loads, CUP, CUP.f_max), 2, np.arange(pts.shape[0]))
-    state = kernels.make_state(loads.n_cases, 64)
+    space, judge = _scene(pts, nrm, com, 0.8, scr, ax, np.zeros(2))
+    p, _ = exact._problem(space, judge, 2, np.arange(pts.shape[0]))
+    state = kernels.make_state(judge.loads.n_cases, 64)
     leaves = [a for a in range(p.lo.shape[0]) if p.left[a] < 0 and p.hi[a] - p.lo[a] > 1]
     rng = np.random.default_rng(3)
     padded = np.zeros(4, dtype=np.int64)
