@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from vacfix.models.compliance import ComplianceParams
 from vacfix.models.loads import LoadCases
@@ -49,6 +50,20 @@ def random_scene(seed: int, n_candidates: int = 14, n_screws: int = 3, tilt: flo
 
 
 
+def cluster_points(rng: np.random.Generator, centres: NDArray[np.float64], per: int, spread: float, tilt: float,
+                   height: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """per candidates around each XY centre within spread (mm), z in [0, height], their unit normals tilted
+    (by about tilt rad) about a normal of the cluster's own, itself about tilt from +Z."""
+    pts, nrm = [], []
+    for c in centres:
+        base = rng.normal(size=3) * tilt + [0, 0, 1]
+        for _ in range(per):
+            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, height)])
+            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
+    nrm_a = np.array(nrm)
+    return np.array(pts), nrm_a / np.linalg.norm(nrm_a, axis=1, keepdims=True)
+
+
 def clustered_scene(seed: int, clusters: int = 3, per_cluster: int = 5, spread: float = 3.0, tilt: float = 0.15,
                     z_spread: float = 4.0) -> SceneCase:
     """Candidates in a few tight clusters (spread mm): the search's groups then hold several cups each,
@@ -56,14 +71,7 @@ def clustered_scene(seed: int, clusters: int = 3, per_cluster: int = 5, spread: 
     rng = np.random.default_rng(seed)
     angles = rng.uniform(0, 2 * np.pi) + np.arange(clusters) * 2 * np.pi / clusters + rng.uniform(-0.3, 0.3, clusters)
     centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(30, 70, (clusters, 1))
-    pts, nrm = [], []
-    for c in centres:
-        base = rng.normal(size=3) * tilt + [0, 0, 1]
-        for _ in range(per_cluster):
-            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, z_spread)])
-            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
-    pts_a = np.array(pts)
-    nrm_a = np.array(nrm) / np.linalg.norm(nrm, axis=1, keepdims=True)
+    pts_a, nrm_a = cluster_points(rng, centres, per_cluster, spread, tilt, z_spread)
     com = np.array([*rng.uniform(-10, 10, 2), rng.uniform(20, 50)])
     n_screws = 3
     scr = np.column_stack([rng.uniform(-60, 60, (n_screws, 2)), np.full(n_screws, 60.0)])

@@ -14,26 +14,13 @@ import math
 import numpy as np
 import pytest
 
-from factories import CUP
+from factories import CUP, cluster_points
 from vacfix.models.compliance import SCRATCH, ComplianceParams, judge_cases
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.loads import LoadCases
 from vacfix.search import exact, kernels, score
 from vacfix.search import reference as ref
 from vacfix.search.exact import Judge, SearchSpace
-
-
-def _cluster_points(rng: np.random.Generator, centres: np.ndarray, per: int, spread: float, tilt: float,
-                    height: float) -> tuple[np.ndarray, np.ndarray]:
-    """per candidates around each XY centre within spread (mm), z in [0, height], normals tilted about a cluster's own."""
-    pts, nrm = [], []
-    for c in centres:
-        base = rng.normal(size=3) * tilt + [0, 0, 1]
-        for _ in range(per):
-            pts.append([*(c + rng.uniform(-spread, spread, 2)), rng.uniform(0, height)])
-            nrm.append(base + rng.normal(size=3) * tilt * 0.3)
-    nrm_a = np.array(nrm)
-    return np.array(pts), nrm_a / np.linalg.norm(nrm_a, axis=1, keepdims=True)
 
 
 def _scene(pts: np.ndarray, nrm: np.ndarray, com: np.ndarray, mass: float, scr: np.ndarray, ax: np.ndarray, torques: np.ndarray,
@@ -51,7 +38,7 @@ def _clustered(seed: int, spread: float, tilt: float) -> tuple[SearchSpace, Judg
     rng = np.random.default_rng(seed)
     angles = rng.uniform(0, 2 * np.pi) + np.array([0.0, 2.1, 4.2]) + rng.uniform(-0.3, 0.3, 3)
     centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(25, 60, (3, 1))
-    pts, nrm = _cluster_points(rng, centres, 4, spread, tilt, 2.0)
+    pts, nrm = cluster_points(rng, centres, 4, spread, tilt, 2.0)
     com = np.array([*rng.uniform(-5, 5, 2), rng.uniform(15, 60)])
     scr = np.column_stack([rng.uniform(-50, 50, (3, 2)), np.full(3, 70.0)])
     ax = rng.normal(size=(3, 3)) * 0.2 + [0, 0, -1]
@@ -156,7 +143,7 @@ def _two_clusters(seed: int, spread: float, tilt: float, lift: float, cup: Compl
     rng = np.random.default_rng(seed)
     angle = rng.uniform(0, np.pi)
     centres = np.array([[np.cos(angle), np.sin(angle)], [-np.cos(angle), -np.sin(angle)]]) * rng.uniform(30, 70, (2, 1))
-    pts, nrm = _cluster_points(rng, centres, 5, spread, tilt, 3.0)
+    pts, nrm = cluster_points(rng, centres, 5, spread, tilt, 3.0)
     com = np.array([*rng.uniform(-3, 3, 2), lift])
     scr = np.column_stack([rng.uniform(-60, 60, (4, 2)), np.full(4, lift + 20.0)])
     ax = rng.normal(size=(4, 3)) * 0.3 + [0, 0, -1]
