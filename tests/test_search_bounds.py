@@ -15,11 +15,13 @@ import numpy as np
 import pytest
 
 from factories import CUP, cluster_points
+from vacfix._jit import jit
 from vacfix.models.compliance import SCRATCH, ComplianceParams, judge_cases
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.loads import LoadCases
 from vacfix.search import exact, kernels, score
 from vacfix.search import reference as ref
+from vacfix.search.bounds import energy_bound, tilt_bound
 from vacfix.search.exact import Judge, SearchSpace
 
 
@@ -151,6 +153,12 @@ def _two_clusters(seed: int, spread: float, tilt: float, lift: float, cup: Compl
     return _scene(pts, nrm, com, rng.uniform(0.3, 2.0), scr, ax, rng.uniform(-150, 150, 4), cup)
 
 
+@jit
+def _two_module_bounds(p: kernels.Problem, nodes: np.ndarray) -> tuple[float, float]:
+    """(tilt bound, energy bound) of a tuple: kernels that only other kernels call (vacfix._jit.jit_internal)."""
+    return tilt_bound(p, nodes), energy_bound(p, nodes)
+
+
 @pytest.mark.parametrize(("seed", "spread", "tilt", "lift", "k_t"),
                          [(s, sp, t, h, k) for s in range(3) for sp, t, h in ((0.5, 0.0, 20.0), (3.0, 0.08, 40.0), (8.0, 0.2, 120.0))
                           for k in (15.0, 4.0, 45.0)])
@@ -159,8 +167,6 @@ def test_the_two_module_tilt_bound_is_never_below_any_of_its_configurations(seed
     """Each member's tilt per newton is at least its press's moment about its own cups' line over the cups'
     bending and torsion (and gravity's softening): checked against the exact judge of every member, with
     cups whose torsion is as stiff as their bending (k_t = k_n / 2), softer and stiffer."""
-    from vacfix.search.bounds import energy_bound, tilt_bound
-
     cup = ComplianceParams(radius=8.7, f_max=5.7, mu=0.5, k_normal=30.0, k_tangential=k_t)
     space, judge = _two_clusters(seed, spread, tilt, lift, cup)
     p, _ = exact._problem(space, judge, 2, np.arange(space.points.shape[0]))
@@ -173,10 +179,10 @@ def test_the_two_module_tilt_bound_is_never_below_any_of_its_configurations(seed
             continue
         best = max(score._judge_exact(p, state, pos, -math.inf) for pos in configs)
         padded[:2] = nodes
-        ub = tilt_bound(p, padded)
+        ub, energy = _two_module_bounds(p, padded)
         assert ub >= best * (1 - 1e-9) - 1e-9, (nodes, ub, best)
         checked += 1
-        tighter += bool(math.isfinite(ub) and ub < energy_bound(p, padded))
+        tighter += bool(math.isfinite(ub) and ub < energy)
     assert checked >= 20
     assert tighter >= 1
 
@@ -184,8 +190,6 @@ def test_the_two_module_tilt_bound_is_never_below_any_of_its_configurations(seed
 def test_the_tilt_bound_over_a_flat_plate_is_close_to_the_best_pair() -> None:
     """Two modules on a flat plate fail by tilting about their line: over pairs of leaves (cups 3 mm apart)
     the bound is a median third above the best pair's press; the energy bound alone is about three times it."""
-    from vacfix.search.bounds import energy_bound, tilt_bound
-
     xs, ys = np.meshgrid(np.arange(-60.0, 61.0, 3.0), np.arange(-30.0, 31.0, 3.0))
     pts = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)])
     nrm = np.tile([0.0, 0.0, 1.0], (pts.shape[0], 1))
@@ -204,8 +208,9 @@ def test_the_tilt_bound_over_a_flat_plate_is_close_to_the_best_pair() -> None:
         best = max(score._judge_exact(p, state, pos, -math.inf) for pos in _members(p, (a, b)))
         padded[:2] = (a, b)
         if math.isfinite(best) and best > 0.05:
-            tilt.append(tilt_bound(p, padded) / best)
-            energy.append(energy_bound(p, padded) / best)
+            ub, energy_ub = _two_module_bounds(p, padded)
+            tilt.append(ub / best)
+            energy.append(energy_ub / best)
     assert len(tilt) >= 100
     assert min(tilt) >= 1 - 1e-9
     assert float(np.median(tilt)) < 1.5, np.quantile(tilt, [0.1, 0.5, 0.9])

@@ -13,7 +13,7 @@ FOLDER after each phase:
    process compiles the access checks, then the main loop
    (``kernels.expand``, which calls the group bound and the scoring through
    function pointers and so needs neither compiled:
-   :func:`vacfix._jit.jit_calling`) and the heaps' balancing meanwhile.
+   :func:`vacfix._jit.jit_calling`), the heaps' balancing and the two-module bounds meanwhile.
 2. ``judge``: scoring one configuration (``kernels.consider``: admissibility,
    the COM margin, the exact judge). Meanwhile the main process compiles the
    group bound (``kernels.offer``), which it starts only once ``parts`` is

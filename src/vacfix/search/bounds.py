@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vacfix._jit import jit, jit_inline, jit_internal
+from vacfix._jit import compile_for, jit, jit_inline, jit_internal
 from vacfix.models.compliance import judge_cases, moment_caps
 from vacfix.models.linalg import inverse_spd
 from vacfix.models.point_core import point_cases
@@ -81,7 +81,7 @@ def margin_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     return p.radius + best
 
 
-@jit_inline
+@jit_internal
 def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     """Two modules: the press cannot exceed what keeps the tilt about their line within tolerance.
 
@@ -124,7 +124,7 @@ def energy_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     return best
 
 
-@jit_inline
+@jit_internal
 def tilt_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
     """Two modules: the press cannot exceed what keeps the part's tilt per newton within the judge's tilt limit.
 
@@ -177,6 +177,17 @@ def tilt_bound(p: Problem, nodes: NDArray[np.int64]) -> float:
         stiff = max(2.0 * k_hi + max(-s_lo, 0.0), s_hi - 2.0 * k_lo)
         best = min(best, tol_rad * stiff * longest / least)
     return best
+
+
+def compile_two_module(p: Problem) -> None:
+    """Compile (or load) :func:`tilt_bound` and :func:`energy_bound` for the group bound's call.
+
+    They are kernels of their own rather than inlined into it: compiled apart (1.6 s) while the first
+    run's main process waits for the warm-up child, the group bound then took 6.1 s to compile instead
+    of 8.8 s (measured on the warm-up's tiny problem)."""
+    nodes = np.zeros(4, dtype=np.int64)
+    compile_for(tilt_bound, p, nodes)
+    compile_for(energy_bound, p, nodes)
 
 
 @jit_inline

@@ -33,7 +33,7 @@ from vacfix import _warmup
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
-from vacfix.search import driver, kernels
+from vacfix.search import bounds, driver, kernels
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.driver import Deadline, Progress
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
@@ -190,12 +190,15 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
     wait for it.
 
     Called here from Python (on the root tuple), with the same types as from the search's kernels: the
-    main loop (which calls the group bound and the scoring through pointers, so needs neither compiled)
-    and the heaps' balancing, then the group bound once the child has cached the parts it shares."""
+    main loop (which calls the group bound and the scoring through pointers, so needs neither compiled),
+    the heaps' balancing and the two-module bounds, then the group bound once the child has cached the
+    parts it shares."""
     if _warmup.running():
         kernels.compile_expand(problem, state)
         spare = kernels.make_state(state.out.shape[0], 4)  # the driver's balancing, on heaps of its own
         transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)
+        if problem.judge == kernels.COMPLIANCE:
+            bounds.compile_two_module(problem)
         _warmup.wait("parts")
         with np.errstate(all="ignore"), suppress(ArithmeticError):
             kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), np.zeros(4, dtype=np.int64))
