@@ -17,11 +17,13 @@ any output linear in it changes by at most sum_k dr_k |gradient_k| over the
 offsets. What is left, r = u' - u + v, is second order in the offsets or
 first order in the normals' turn, and is bounded in the energy norm:
 
-    |r|_K <= (eta |v|_K + |D_rest u|_*) / (1 - eta),
+    |r|_K <= (|D v|_* + |D_rest u|_*) / (1 - eta),   r = -K'^-1 (D v + D_rest u),
 
-eta the Loewner bound of the group and D_rest = sum_j T_j^T Q_j T_j +
-E_j^T K_j E_j (Q_j the turn of cup j's normal, within dq_j of its
-stiffness). The representative's lever must be the centre of its members'
+eta the Loewner bound of the group, D the members' stiffness less the
+representative's (|D v|_* <= eta |v|_K, or :func:`_stiffness_change_on`'s
+bound from v's own rotation, whichever is smaller) and D_rest = sum_j
+T_j^T Q_j T_j + E_j^T K_j E_j (Q_j the turn of cup j's normal, within dq_j
+of its stiffness). The representative's lever must be the centre of its members'
 (the box centre of :func:`vacfix.search.groups.centres`).
 """
 
@@ -110,14 +112,38 @@ def sensitivity(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64]
 
 
 @jit_inline
+def _stiffness_change_on(sel: NDArray[np.int64], geo: NDArray[np.float64], prm: NDArray[np.float64], bnd: NDArray[np.float64], g: float,
+                         vk: float, th_v: float) -> float:
+    """A bound on |D v|_* for the first-order change v (|v|_K <= vk, its rotation <= th_v rad), D the members'
+    stiffness less the representative's: per cup, with K' its turned stiffness (|y|_K' <= sqrt(1 + dq) |y|_j),
+    D_j = Q + E^T K' + K' E + E^T K' E, and |E y|_K' <= sqrt(k_max) dr |theta_y| (a turned cup is as stiff), so
+    x^T D_j v <= dq |x|_j |v|_j + sqrt(1 + dq) (|E x|_K' |v|_j + |x|_j |E v|_K') + |E x|_K' |E v|_K'; gravity's
+    softening adds sigma_d |x_rot| |v_rot|. Summed over the cups by Cauchy-Schwarz (sum_j |x|_j^2 <= g^2 |x|_K^2).
+    Where v turns the part less than a general twist of its energy could, this is well below eta |v|_K."""
+    ell, k_max = prm[4], max(prm[7], prm[8])
+    c_rot, sig_d = bnd[1], bnd[5]
+    dq_max, a2, b2, ab = 0.0, 0.0, 0.0, 0.0
+    for j in range(sel.shape[0]):
+        dr, dq = geo[sel[j], 0], geo[sel[j], 2]
+        a = dr * math.sqrt(k_max * c_rot)  # |E x|_K' per unit |x|_K
+        b = dr * math.sqrt(k_max) * th_v  # |E v|_K'
+        dq_max = max(dq_max, dq)
+        a2 += (1.0 + dq) * a * a
+        b2 += (1.0 + dq) * b * b
+        ab += a * b
+    return dq_max * g * g * vk + g * (math.sqrt(a2) * vk + math.sqrt(b2)) + ab + sig_d * ell * ell * math.sqrt(c_rot) * th_v
+
+
+@jit_inline
 def _remainder(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.float64], cw: NDArray[np.float64], at: int,
-               prm: NDArray[np.float64], bnd: NDArray[np.float64], vk: float) -> tuple[float, float]:
+               prm: NDArray[np.float64], bnd: NDArray[np.float64], vk: float, th_v: float) -> tuple[float, float]:
     """(rho, g): the bound on |r|_K (see the module), and g with sum_j |x|_j^2 <= g^2 |x|_K^2."""
     ell, k_t, k_n = prm[4], prm[7], prm[8]
     eta, c_rot, sig_c = bnd[0], bnd[1], bnd[3]
     k_max = max(k_t, k_n)
     th = norm(u, 3, 6) / ell
     g = math.sqrt(1.0 + max(sig_c, 0.0) * c_rot * ell * ell)
+    dv = min(eta * vk, _stiffness_change_on(sel, geo, prm, bnd, g, vk, th_v))
     # |D_rest u|_* <= sum_j dq_j |T x|_j |T u|_j + |E x|_j |E u|_j, Cauchy-Schwarz over the cups
     sq, lin = 0.0, 0.0
     for j in range(sel.shape[0]):
@@ -131,7 +157,7 @@ def _remainder(sel: NDArray[np.int64], geo: NDArray[np.float64], u: NDArray[np.f
         uj = math.sqrt(max(energy, 0.0)) + ups
         sq += (dq * uj) ** 2
         lin += dq * uj * aj + aj * ups
-    return (eta * vk + g * math.sqrt(sq) + lin) / (1.0 - eta), g
+    return (dv + g * math.sqrt(sq) + lin) / (1.0 - eta), g
 
 
 @jit_inline
@@ -192,7 +218,7 @@ def first_order(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64]
         vk += dr * math.sqrt(max(tmp[18 + 3 * k] + tmp[19 + 3 * k] + tmp[20 + 3 * k], 0.0))
         lin_t += dr * norm(v, 18 * k, 18 * k + 9)
         lin_r += dr * norm(v, 18 * k + 9, 18 * k + 18) / ell
-    rho, g = _remainder(sel, geo, u, cw, at, prm, bnd, vk)
+    rho, g = _remainder(sel, geo, u, cw, at, prm, bnd, vk, lin_r)
     big_th = lin_r + math.sqrt(c_rot) * rho  # the rotation of u' - u (rad)
     rest = g * rho  # |r|_j of any cup j
     move = g * (vk + rho) / math.sqrt(min(k_t, k_n))  # the translation of u' - u at a cup, before its own offset
