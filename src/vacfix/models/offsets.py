@@ -218,7 +218,7 @@ def first_order(kinv: NDArray[np.float64], sig: float, minv: NDArray[np.float64]
         vk += dr * math.sqrt(max(tmp[18 + 3 * k] + tmp[19 + 3 * k] + tmp[20 + 3 * k], 0.0))
         lin_t += dr * norm(v, 18 * k, 18 * k + 9)
         lin_r += dr * norm(v, 18 * k + 9, 18 * k + 18) / ell
-    rho, g = _remainder(sel, geo, u, cw, at, prm, bnd, vk, lin_r)
+    rho, g = _remainder(sel, geo, u, cw, at, prm, bnd, vk=vk, th_v=lin_r)
     big_th = lin_r + math.sqrt(c_rot) * rho  # the rotation of u' - u (rad)
     rest = g * rho  # |r|_j of any cup j
     move = g * (vk + rho) / math.sqrt(min(k_t, k_n))  # the translation of u' - u at a cup, before its own offset
