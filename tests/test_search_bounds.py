@@ -21,8 +21,8 @@ from vacfix.models.linalg import inverse_spd
 from vacfix.models.loads import LoadCases
 from vacfix.search import exact, kernels, score
 from vacfix.search import reference as ref
-from vacfix.search.bounds import energy_bound, tilt_bound
 from vacfix.search.exact import Judge, SearchSpace
+from vacfix.search.two_module import energy_bound, tilt_bound
 
 
 def _scene(pts: np.ndarray, nrm: np.ndarray, com: np.ndarray, mass: float, scr: np.ndarray, ax: np.ndarray, torques: np.ndarray,

@@ -33,7 +33,7 @@ from vacfix import _warmup
 from vacfix.models.compliance import GEO, ComplianceParams, candidate_matrices, exact_geo, scale_loads
 from vacfix.models.loads import LoadCases
 from vacfix.models.point import candidate_columns
-from vacfix.search import bounds, driver, kernels
+from vacfix.search import driver, kernels, two_module
 from vacfix.search.constraints import DISKS, OFFSETS
 from vacfix.search.driver import Deadline, Progress
 from vacfix.search.groups import centres, compliance_groups, lattice, medoids, node_min, pairs
@@ -198,7 +198,7 @@ def _ready_to_start(problem: kernels.Problem, state: kernels.State) -> None:
         spare = kernels.make_state(state.out.shape[0], 4)  # the driver's balancing, on heaps of its own
         transfer(spare, kernels.make_state(state.out.shape[0], 4), 1)
         if problem.judge == kernels.COMPLIANCE:
-            bounds.compile_two_module(problem)
+            two_module.compile_two_module(problem)
         _warmup.wait("parts")
         with np.errstate(all="ignore"), suppress(ArithmeticError):
             kernels.offer(problem, kernels.make_state(state.out.shape[0], 4), np.zeros(4, dtype=np.int64))
