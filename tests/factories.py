@@ -65,7 +65,7 @@ def cluster_points(rng: np.random.Generator, centres: NDArray[np.float64], per: 
 
 
 def clustered_scene(seed: int, clusters: int = 3, per_cluster: int = 5, spread: float = 3.0, tilt: float = 0.15,
-                    z_spread: float = 4.0) -> SceneCase:
+                    z_spread: float = 4.0, n_screws: int = 3) -> SceneCase:
     """Candidates in a few tight clusters (spread mm): the search's groups then hold several cups each,
     which is where its group bounds are tested (random_scene's candidates are mostly alone in theirs)."""
     rng = np.random.default_rng(seed)
@@ -73,7 +73,6 @@ def clustered_scene(seed: int, clusters: int = 3, per_cluster: int = 5, spread: 
     centres = np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(30, 70, (clusters, 1))
     pts_a, nrm_a = cluster_points(rng, centres, per_cluster, spread, tilt, z_spread)
     com = np.array([*rng.uniform(-10, 10, 2), rng.uniform(20, 50)])
-    n_screws = 3
     scr = np.column_stack([rng.uniform(-60, 60, (n_screws, 2)), np.full(n_screws, 60.0)])
     ax = rng.normal(size=(n_screws, 3)) * 0.2 + [0, 0, -1]
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)

@@ -77,3 +77,21 @@ def test_search_equals_brute_force_on_clustered_candidates(n: int, seed: int, sp
     case = clustered_scene(500 + seed, spread=spread, tilt=tilt)
     best, thr, margin = oracle(case, "compliance", n, spacing="none")
     assert_is_the_optimum(search(space_of(case, spacing="none"), judge_of(case, "compliance"), n, seed=seed % 2 == 0), best, thr, margin)
+
+
+@pytest.mark.parametrize(("n", "seed"), [(n, s) for n in (2, 3) for s in range(4)])
+def test_search_equals_brute_force_with_more_load_cases_than_the_group_bound_tries(n: int, seed: int) -> None:
+    """Eight screws: the group bound of a tuple with an inner node tries only bounds.LAZY_CASES of the eight load
+    cases (every case on a tuple of leaves), and the search must still find brute force's best and, stopped
+    early, a bound no lower than it."""
+    from vacfix.search.bounds import LAZY_CASES
+
+    case = clustered_scene(800 + seed, per_cluster=6, spread=4.0, tilt=0.15, n_screws=8)
+    assert case.loads.n_cases > LAZY_CASES
+    best, thr, margin = oracle(case, "compliance", n, spacing="none")
+    space, judge = space_of(case, spacing="none"), judge_of(case, "compliance")
+    assert_is_the_optimum(search(space, judge, n, seed=seed % 2 == 0), best, thr, margin)
+    for budget in (2, 10):
+        res = search(space, judge, n, seed=False, max_expansions=budget)
+        if best is not None:
+            assert res.bound >= thr - 1e-6
